@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.22)
+project(osftde_firmware VERSION 0.1.0 LANGUAGES CXX)
+
+# Operational Space Formulation with Time-Delay Estimation: firmware core,
+# baselines, plant model, scenarios and tests. See README.md and DESIGN notes.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(OSFTDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(OSFTDE_EIGEN_MALLOC_GUARD "Define EIGEN_RUNTIME_NO_MALLOC so tests can forbid Eigen heap use" OFF)
+option(OSFTDE_BUILD_TESTS "Build the CppUTest suites" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+if(OSFTDE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(OSFTDE_EIGEN_MALLOC_GUARD)
+  # Must be the same in every translation unit (ODR), so it is global.
+  add_compile_definitions(EIGEN_RUNTIME_NO_MALLOC)
+endif()
+
+include(cmake/warnings.cmake)
+
+add_subdirectory(core)
+add_subdirectory(hal)
+add_subdirectory(sim)
+add_subdirectory(targets)
+
+if(OSFTDE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

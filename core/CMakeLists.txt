@@ -1,0 +1,12 @@
+# core/: header-only, fixed-size control math. Depends on Eigen alone.
+add_library(osftde_core INTERFACE)
+add_library(osftde::core ALIAS osftde_core)
+target_include_directories(osftde_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(osftde_core INTERFACE Eigen3::Eigen)
+
+# Explicit instantiations of every kernel for double and float, compiled with
+# the strict warning set, -Werror and -fno-exceptions: the proof that core/
+# builds as firmware code does.
+add_library(osftde_core_check OBJECT src/instantiate.cpp)
+target_link_libraries(osftde_core_check PRIVATE osftde_core)
+target_compile_options(osftde_core_check PRIVATE ${OSFTDE_CORE_WARNINGS} -fno-exceptions -fno-rtti)

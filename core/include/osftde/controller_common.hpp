@@ -1,0 +1,130 @@
+// What every controller step reads and returns, and the safety reaction shared
+// by all controllers: a non-finite measurement, reference or result latches a
+// fault and commands zero torque (safe torque off) until reset(); a finite
+// torque is clamped to the joint limits and reported as saturated.
+#pragma once
+
+#include <cstdint>
+
+#include "osftde/planar_tasks.hpp"
+#include "osftde/reference.hpp"
+#include "osftde/types.hpp"
+
+namespace osftde {
+
+template <typename Model>
+struct model_traits;
+
+template <typename Scalar, int N>
+struct model_traits<PlanarChain<Scalar, N>> {
+  using Context = PlanarTaskContext<Scalar, N>;
+};
+
+// Joint state as a drive measures it: positions and velocities, sampled.
+template <typename Scalar, int N>
+struct JointMeasurement {
+  Vec<Scalar, N> q = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> qd = Vec<Scalar, N>::Zero();
+};
+
+enum class StepStatus : std::uint8_t {
+  ok = 0,
+  torque_saturated,           // at least one joint clamped to its limit
+  singular_task,              // a task lost rank; its force along the lost direction is zero
+  fault_invalid_measurement,  // NaN/inf in q or q-dot: zero torque, latched
+  fault_invalid_reference,    // NaN/inf in a task reference: zero torque, latched
+  fault_non_finite_torque,    // the law produced NaN/inf: zero torque, latched
+};
+
+inline bool is_fault(StepStatus s) {
+  return s == StepStatus::fault_invalid_measurement || s == StepStatus::fault_invalid_reference ||
+         s == StepStatus::fault_non_finite_torque;
+}
+
+inline const char* to_string(StepStatus s) {
+  switch (s) {
+    case StepStatus::ok: return "ok";
+    case StepStatus::torque_saturated: return "torque_saturated";
+    case StepStatus::singular_task: return "singular_task";
+    case StepStatus::fault_invalid_measurement: return "fault_invalid_measurement";
+    case StepStatus::fault_invalid_reference: return "fault_invalid_reference";
+    case StepStatus::fault_non_finite_torque: return "fault_non_finite_torque";
+  }
+  return "unknown";
+}
+
+template <typename Scalar, int N>
+struct StepOutput {
+  Vec<Scalar, N> torque = Vec<Scalar, N>::Zero();  // Gamma, to be applied from now to the next step
+  StepStatus status = StepStatus::ok;
+};
+
+template <typename Scalar, typename... Tasks>
+using TaskReferences = std::tuple<TaskReference<Scalar, Tasks::dim>...>;
+
+template <typename Scalar, typename... Tasks>
+using TaskGains = std::tuple<PositionGains<Scalar, Tasks::dim>...>;
+
+template <typename Scalar, typename... Tasks>
+bool references_finite(const TaskReferences<Scalar, Tasks...>& refs) {
+  bool ok = true;
+  std::apply([&](const auto&... r) { ((ok = ok && r.position.allFinite() && r.velocity.allFinite() &&
+                                            r.acceleration.allFinite()), ...); },
+             refs);
+  return ok;
+}
+
+// Latching fault logic and torque limits, shared by the controllers.
+template <typename Scalar, int N>
+class SafetyGuard {
+ public:
+  explicit SafetyGuard(const Vec<Scalar, N>& torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3)))
+      : limit_(torque_limit) {}
+
+  bool faulted() const { return fault_ != StepStatus::ok; }
+  StepStatus fault() const { return fault_; }
+  void reset() { fault_ = StepStatus::ok; }
+  const Vec<Scalar, N>& torque_limit() const { return limit_; }
+
+  // Check inputs before the law runs. Returns false (and fills out) on a fault.
+  template <typename Refs, typename RefsFinite>
+  bool admit(const JointMeasurement<Scalar, N>& m, const Refs& refs, RefsFinite refs_finite,
+             StepOutput<Scalar, N>& out) {
+    if (!faulted()) {
+      if (!m.q.allFinite() || !m.qd.allFinite()) {
+        fault_ = StepStatus::fault_invalid_measurement;
+      } else if (!refs_finite(refs)) {
+        fault_ = StepStatus::fault_invalid_reference;
+      }
+    }
+    if (faulted()) {
+      out.torque.setZero();
+      out.status = fault_;
+      return false;
+    }
+    return true;
+  }
+
+  // Check and clamp the law's result. Returns false on a fault.
+  bool finish(const Vec<Scalar, N>& tau, bool singular, StepOutput<Scalar, N>& out) {
+    if (!tau.allFinite()) {
+      fault_ = StepStatus::fault_non_finite_torque;
+      out.torque.setZero();
+      out.status = fault_;
+      return false;
+    }
+    out.torque = tau.cwiseMin(limit_).cwiseMax(-limit_);
+    if ((out.torque.array() != tau.array()).any()) {
+      out.status = StepStatus::torque_saturated;
+    } else {
+      out.status = singular ? StepStatus::singular_task : StepStatus::ok;
+    }
+    return true;
+  }
+
+ private:
+  Vec<Scalar, N> limit_;
+  StepStatus fault_ = StepStatus::ok;
+};
+
+}  // namespace osftde

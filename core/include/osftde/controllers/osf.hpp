@@ -1,0 +1,89 @@
+// Model-based Operational Space Formulation (OSFTDE paper, eqs. (34)-(37);
+// Khatib 1987, Sentis and Khatib 2004): the baseline OSFTDE is measured against.
+//
+//   Gamma = sum_i J_i|prev(i)^T F_i                                          (34)
+//   F_i   = Lambda_hat_i (x**_i - x-ddot_i,bias) + mu_hat_i + rho_hat_i      (35)
+//   mu_hat_i + rho_hat_i = (J_i|prev(i)^{A_hat+})^T (b + g) - Lambda_hat_i J-dot_i|prev(i) q-dot   (36)
+//   N_prev(i) from A_hat(q), eq. (37)
+//
+// A_hat(q), b and g come from the controller's own model (which may be wrong:
+// that is the point of the comparison). The projected J-dot_i|prev(i) q-dot of
+// (36) cancels against the same term inside the bias acceleration (18), so
+//   x** - x-ddot_bias - J-dot_i|prev(i) q-dot = x** - J-dot_i q-dot - J_i q-ddot_prev(i),
+// with q-ddot_prev(i) = sum_{j<i} J_j|prev(j)^{A+} a_j the joint acceleration the
+// higher-priority tasks command; only the plain task J-dot_i q-dot is needed.
+// Friction (eta_hat) and contact forces (F_ei) are not modelled here.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <tuple>
+
+#include "osftde/controller_common.hpp"
+#include "osftde/task_stack.hpp"
+
+namespace osftde {
+
+template <typename Model, typename... Tasks>
+class OsfController {
+ public:
+  using Scalar = typename Model::ScalarType;
+  static constexpr int N = Model::dof;
+  using Stack = TaskStack<Model, Tasks...>;
+  using References = TaskReferences<Scalar, Tasks...>;
+  using Gains = TaskGains<Scalar, Tasks...>;
+
+  struct Config {
+    Model inertia_model;    // A_hat(q) is computed from this
+    Model nonlinear_model;  // b_hat + g_hat are computed from this (usually the same model)
+    Gains gains{};
+    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+  };
+
+  explicit OsfController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+
+  void reset() { guard_.reset(); }
+  const Stack& stack() const { return stack_; }
+  bool faulted() const { return guard_.faulted(); }
+
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
+    StepOutput<Scalar, N> out;
+    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
+    update_task_context(config_.inertia_model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
+    stack_.load_jacobians();
+
+    const Mat<Scalar, N, N> inertia = mass_matrix(config_.inertia_model, stack_.context.kin);  // A_hat(q)
+    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
+    Eigen::LLT<Mat<Scalar, N, N>> llt(inertia);
+    llt.solveInPlace(inertia_inverse);
+    stack_.hierarchy.update(inertia_inverse);
+    const Vec<Scalar, N> nonlinear = nonlinear_effects(config_.nonlinear_model, stack_.context.kin, m.qd);  // b + g
+
+    Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
+    Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();
+    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+      constexpr int I = decltype(index)::value;
+      using Task = typename Stack::template Task<I>;
+      constexpr int M = Task::dim;
+      const auto& ref = std::get<I>(refs);
+      Vec<Scalar, M> e, xd, ed;
+      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
+      const Vec<Scalar, M> x_star =
+          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);  // (21)
+      const Vec<Scalar, M> a =
+          x_star - Task::jdot_qdot(stack_.context) - level.jacobian * higher_priority_acceleration;
+      const Vec<Scalar, M> force =
+          level.task_inertia * a + level.dynamically_consistent_inverse.transpose() * nonlinear;  // (35)-(36)
+      tau.noalias() += level.task_consistent_jacobian.transpose() * force;                      // (34)
+      higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
+    });
+    guard_.finish(tau, stack_.any_singular(), out);
+    return out;
+  }
+
+ private:
+  Config config_;
+  SafetyGuard<Scalar, N> guard_;
+  Stack stack_{};
+};
+
+}  // namespace osftde

@@ -1,0 +1,138 @@
+// OSFTDE: the Operational Space Formulation with Time-Delay Estimation
+// (Jeong, Chang, Lee), eqs. (16)-(17).
+//
+//   Gamma = sum_i J_i|prev(i)^T F_i                                         (16)
+//   F_i   = Lambda_bar_i (x**_i - x-ddot_i,bias)                            (17)
+//         + F_i(t-L) - Lambda_bar_i x-ddot_i|prev(i)(t-L)     <- TDE of H_i|prev(i), (15)
+//
+// The only model is the constant nominal inertia A_bar; its inverse is computed
+// offline (targets/nominal_inertia_tool) and handed in through the Config. No
+// A(q), b, g, friction or J-dot is evaluated here. L is one control period.
+//
+// How x-ddot(t-L) is obtained from what a drive measures (joint positions and
+// velocities sampled every L): the torque commanded at t-L was held over
+// [t-L, t), so the joint acceleration it produced is the mean over that
+// interval, q-ddot(t-L) ~ (q-dot(t) - q-dot(t-L)) / L. Multiplying (2) by
+// Lambda_bar_i J_i|prev(i) A_bar^-1 shows that, under the torque (16),
+//   F_i = Lambda_bar_i J_i|prev(i) q-ddot + (J_i|prev(i)^{A_bar+})^T H       (11)
+// exactly (the lower- and higher-priority forces drop out by (7)), so the
+// delayed term is evaluated as
+//   F_i(t-L) - [Lambda_bar_i J_i|prev(i)](t-L) q-ddot(t-L),
+// with Lambda_bar_i and J_i|prev(i) stored from the step that produced F_i(t-L).
+// The velocity-product part of x-ddot_i|prev(i) in (9) is kept out of the
+// delayed term and handled with the bias, below.
+//
+// Bias acceleration (18): x-ddot_i - x-ddot_i|prev(i), what task i receives from
+// the higher-priority tasks plus its velocity product. With (16) the joint
+// acceleration commanded by the tasks above is q-ddot_prev(i) = sum_{j<i}
+// J_j|prev(j)^{A+} a_j, and the bias is J_i q-ddot_prev(i) + J-dot_i q-dot. The
+// paper lets time delay supply the J-dot: here it is estimated from the last
+// two samples, J-dot_i q-dot ~ (J_i(t) - J_i(t-L)) q-dot(t) / L, so no J-dot is
+// derived analytically. Without it, task i inherits an error
+// J_i J_j^{A+} J-dot_j q-dot from each task above (the term the paper's
+// Proposition 1 drops), which on the paper's arm is a 0.2 deg orientation
+// error at a 10 deg swing. Note the sign: the paper prints
+// x-ddot_bias = x-ddot_i|prev(i) - x-ddot_i, but only the opposite sign makes
+// (11) and (17) give x-ddot_i = x**_i, which the unit tests check.
+#pragma once
+
+#include <tuple>
+
+#include "osftde/controller_common.hpp"
+#include "osftde/task_stack.hpp"
+
+namespace osftde {
+
+template <typename Model, typename... Tasks>
+class OsftdeController {
+ public:
+  using Scalar = typename Model::ScalarType;
+  static constexpr int N = Model::dof;
+  using Stack = TaskStack<Model, Tasks...>;
+  using References = TaskReferences<Scalar, Tasks...>;
+  using Gains = TaskGains<Scalar, Tasks...>;
+
+  struct Config {
+    Model kinematics;                          // geometry only; inertial parameters are not read
+    Mat<Scalar, N, N> nominal_inertia_inverse; // A_bar^-1, computed offline
+    Scalar period = Scalar(1e-3);              // L, the control period [s]
+    Gains gains{};
+    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+  };
+
+  explicit OsftdeController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+
+  void reset() {
+    guard_.reset();
+    have_history_ = false;
+  }
+  const Config& config() const { return config_; }
+  const Stack& stack() const { return stack_; }
+  bool faulted() const { return guard_.faulted(); }
+
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
+    StepOutput<Scalar, N> out;
+    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) {
+      have_history_ = false;
+      return out;
+    }
+    update_task_context(config_.kinematics, m.q, m.qd, /*with_jdot_qdot=*/false, stack_.context);
+    stack_.load_jacobians();
+    stack_.hierarchy.update(config_.nominal_inertia_inverse);
+
+    const Scalar inv_period = Scalar(1) / config_.period;
+    Vec<Scalar, N> joint_acceleration_delayed = Vec<Scalar, N>::Zero();  // q-ddot(t-L)
+    if (have_history_) joint_acceleration_delayed = (m.qd - qd_delayed_) * inv_period;
+
+    Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
+    Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();  // q-ddot_prev(i)
+    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+      constexpr int I = decltype(index)::value;
+      using Task = typename Stack::template Task<I>;
+      constexpr int M = Task::dim;
+      auto& mem = std::get<I>(memory_);
+      const auto& ref = std::get<I>(refs);
+
+      Vec<Scalar, M> e, xd, ed;
+      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
+      const Vec<Scalar, M> x_star =
+          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);  // (21)
+      Vec<Scalar, M> a = x_star - level.jacobian * higher_priority_acceleration;  // x** - x-ddot_bias (18)
+      Vec<Scalar, M> force;
+      if (have_history_) {
+        a.noalias() -= (level.jacobian - mem.jacobian) * m.qd * inv_period;  // J-dot_i q-dot by time delay
+        force = level.task_inertia * a;                                     // injecting the desired dynamics
+        force += mem.force - mem.lambda_jacobian * joint_acceleration_delayed;  // cancelling the nonlinearities (15)
+      } else {
+        force = level.task_inertia * a;
+      }
+      tau.noalias() += level.task_consistent_jacobian.transpose() * force;  // (16)
+      higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
+
+      mem.force = force;
+      mem.lambda_jacobian.noalias() = level.task_inertia * level.task_consistent_jacobian;
+      mem.jacobian = level.jacobian;
+    });
+    qd_delayed_ = m.qd;
+    have_history_ = true;
+    if (!guard_.finish(tau, stack_.any_singular(), out)) have_history_ = false;
+    return out;
+  }
+
+ private:
+  template <int M>
+  struct DelayedTask {
+    Vec<Scalar, M> force = Vec<Scalar, M>::Zero();                       // F_i(t-L)
+    Mat<Scalar, M, N> lambda_jacobian = Mat<Scalar, M, N>::Zero();       // [Lambda_bar_i J_i|prev(i)](t-L)
+    Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();              // J_i(t-L)
+  };
+
+  Config config_;
+  SafetyGuard<Scalar, N> guard_;
+  Stack stack_{};
+  std::tuple<DelayedTask<Tasks::dim>...> memory_{};
+  Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();
+  bool have_history_ = false;
+};
+
+}  // namespace osftde

@@ -1,0 +1,80 @@
+// Non-dynamically-consistent baseline (the OSFTDE paper's Fig. 2(a)): each
+// task force is computed with the model-based task inertia, but lower-priority
+// torques are projected with the Moore-Penrose (kinematic) null-space
+// projector, eq. (8) with the identity in place of A^-1:
+//   Gamma = sum_i N#_prev(i)^T J_i^T Lambda_i (x**_i - J-dot_i q-dot) + b + g,
+//   Lambda_i = (J_i A^-1 J_i^T)^-1,  N#_prev(i+1) = N#_prev(i) - J_i|prev(i)^+ J_i|prev(i).
+// Because N#^T J^T does not satisfy (7), the lower-priority torques accelerate
+// the higher-priority tasks: the coupling the dynamically consistent projector
+// removes.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <tuple>
+
+#include "osftde/controller_common.hpp"
+#include "osftde/task_stack.hpp"
+
+namespace osftde {
+
+template <typename Model, typename... Tasks>
+class PseudoInverseController {
+ public:
+  using Scalar = typename Model::ScalarType;
+  static constexpr int N = Model::dof;
+  using Stack = TaskStack<Model, Tasks...>;
+  using References = TaskReferences<Scalar, Tasks...>;
+  using Gains = TaskGains<Scalar, Tasks...>;
+
+  struct Config {
+    Model model;
+    Gains gains{};
+    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+  };
+
+  explicit PseudoInverseController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+
+  void reset() { guard_.reset(); }
+  bool faulted() const { return guard_.faulted(); }
+
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
+    StepOutput<Scalar, N> out;
+    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
+    update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
+    stack_.load_jacobians();
+    stack_.hierarchy.update(Mat<Scalar, N, N>::Identity());  // kinematic (Moore-Penrose) projectors
+
+    const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, stack_.context.kin);
+    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
+    Eigen::LLT<Mat<Scalar, N, N>> llt(inertia);
+    llt.solveInPlace(inertia_inverse);
+
+    Vec<Scalar, N> tau = nonlinear_effects(config_.model, stack_.context.kin, m.qd);  // b + g
+    bool singular = false;
+    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+      constexpr int I = decltype(index)::value;
+      using Task = typename Stack::template Task<I>;
+      constexpr int M = Task::dim;
+      const auto& ref = std::get<I>(refs);
+      Vec<Scalar, M> e, xd, ed;
+      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
+      const Vec<Scalar, M> x_star =
+          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);
+      const Mat<Scalar, M, M> lambda_inverse = level.jacobian * inertia_inverse * level.jacobian.transpose();
+      Mat<Scalar, M, M> lambda;
+      const Scalar reference = level.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
+      singular = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, lambda, reference) > 0 || singular;
+      const Vec<Scalar, M> force = lambda * (x_star - Task::jdot_qdot(stack_.context));
+      tau.noalias() += level.null_space_projector.transpose() * (level.jacobian.transpose() * force);
+    });
+    guard_.finish(tau, singular || stack_.any_singular(), out);
+    return out;
+  }
+
+ private:
+  Config config_;
+  SafetyGuard<Scalar, N> guard_;
+  Stack stack_{};
+};
+
+}  // namespace osftde

@@ -1,0 +1,101 @@
+// Prioritised task hierarchy of the Operational Space Formulation
+// (OSFTDE paper, eqs. (4)-(8), (12)-(14)), for any number k of tasks, each of
+// its own compile-time dimension m_i.
+//
+// The hierarchy is metric-agnostic: it is given the inverse of the inertia it
+// is consistent with. OSFTDE passes the constant nominal inverse A_bar^-1
+// (computed offline), the model-based OSF passes A_hat(q)^-1, and the
+// pseudo-inverse baseline passes the identity (Moore-Penrose projectors).
+#pragma once
+
+#include <tuple>
+#include <utility>
+
+#include "osftde/linalg.hpp"
+#include "osftde/types.hpp"
+
+namespace osftde {
+
+template <typename Scalar, int N, int M>
+struct TaskLevel {
+  static constexpr int dim = M;
+  Mat<Scalar, M, N> jacobian;                   // J_i = dx_i/dq
+  Mat<Scalar, N, N> null_space_projector;       // N_prev(i), eq. (8); identity for i = 1
+  Mat<Scalar, M, N> task_consistent_jacobian;   // J_i|prev(i) = J_i N_prev(i)
+  Mat<Scalar, M, M> task_inertia;               // Lambda_i|prev(i), eq. (12)
+  Mat<Scalar, N, M> dynamically_consistent_inverse;  // J_i|prev(i)^{A+}, eq. (14)
+  int dropped_directions = 0;                   // rank lost in Lambda's inverse (singular task)
+};
+
+template <typename Scalar, int N, int... Dims>
+class TaskHierarchy {
+ public:
+  static constexpr int dof = N;
+  static constexpr int levels = static_cast<int>(sizeof...(Dims));
+  static_assert(levels >= 1, "a hierarchy has at least one task");
+
+  using Levels = std::tuple<TaskLevel<Scalar, N, Dims>...>;
+
+  template <int I>
+  auto& level() { return std::get<I>(levels_); }
+  template <int I>
+  const auto& level() const { return std::get<I>(levels_); }
+
+  // Projector into the null space left by all k tasks, N_prev(k+1).
+  const Mat<Scalar, N, N>& residual_null_space_projector() const { return residual_; }
+
+  // Set every J_i first (level<I>().jacobian), then call update with the
+  // inverse inertia of the metric. Computes, in priority order:
+  //   J_i|prev(i) = J_i N_prev(i)
+  //   Lambda_i|prev(i) = [J_i|prev(i) A^-1 J_i|prev(i)^T]^-1            (12)
+  //   J_i|prev(i)^{A+} = A^-1 J_i|prev(i)^T Lambda_i|prev(i)            (14)
+  //   N_prev(i+1) = N_prev(i) - J_i|prev(i)^{A+} J_i|prev(i)             (8)
+  void update(const Mat<Scalar, N, N>& inertia_inverse) {
+    residual_.setIdentity();
+    update_levels(inertia_inverse, std::make_index_sequence<sizeof...(Dims)>{});
+  }
+
+  // Applies f(level, index_constant) to each level in priority order.
+  template <typename F>
+  void for_each_level(F&& f) {
+    for_each_impl(f, std::make_index_sequence<sizeof...(Dims)>{});
+  }
+  template <typename F>
+  void for_each_level(F&& f) const {
+    for_each_impl(f, std::make_index_sequence<sizeof...(Dims)>{});
+  }
+
+ private:
+  template <typename F, std::size_t... I>
+  void for_each_impl(F& f, std::index_sequence<I...>) {
+    (f(std::get<I>(levels_), std::integral_constant<int, static_cast<int>(I)>{}), ...);
+  }
+  template <typename F, std::size_t... I>
+  void for_each_impl(F& f, std::index_sequence<I...>) const {
+    (f(std::get<I>(levels_), std::integral_constant<int, static_cast<int>(I)>{}), ...);
+  }
+
+  template <std::size_t... I>
+  void update_levels(const Mat<Scalar, N, N>& inertia_inverse, std::index_sequence<I...>) {
+    (update_level(std::get<I>(levels_), inertia_inverse), ...);
+  }
+
+  template <int M>
+  void update_level(TaskLevel<Scalar, N, M>& t, const Mat<Scalar, N, N>& inertia_inverse) {
+    t.null_space_projector = residual_;
+    t.task_consistent_jacobian.noalias() = t.jacobian * residual_;
+    const Mat<Scalar, N, M> ainv_jt = inertia_inverse * t.task_consistent_jacobian.transpose();
+    const Mat<Scalar, M, M> lambda_inverse = t.task_consistent_jacobian * ainv_jt;
+    // Scale of J A^-1 J^T before projection, so that a task the higher ones
+    // have used up (lambda_inverse ~ round-off) is recognised as singular.
+    const Scalar reference = t.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
+    t.dropped_directions = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, t.task_inertia, reference);
+    t.dynamically_consistent_inverse.noalias() = ainv_jt * t.task_inertia;
+    residual_.noalias() -= t.dynamically_consistent_inverse * t.task_consistent_jacobian;
+  }
+
+  Levels levels_{};
+  Mat<Scalar, N, N> residual_ = Mat<Scalar, N, N>::Identity();
+};
+
+}  // namespace osftde

@@ -1,0 +1,51 @@
+// Binds a list of task types to a TaskHierarchy: evaluates each task's
+// Jacobian from the per-step context, and iterates levels together with their
+// task type, reference and gains.
+#pragma once
+
+#include <tuple>
+#include <type_traits>
+
+#include "osftde/controller_common.hpp"
+#include "osftde/task_hierarchy.hpp"
+
+namespace osftde {
+
+template <typename Model, typename... Tasks>
+struct TaskStack {
+  using Scalar = typename Model::ScalarType;
+  static constexpr int dof = Model::dof;
+  using Context = typename model_traits<Model>::Context;
+  using Hierarchy = TaskHierarchy<Scalar, dof, Tasks::dim...>;
+  template <int I>
+  using Task = std::tuple_element_t<I, std::tuple<Tasks...>>;
+
+  Context context{};
+  Hierarchy hierarchy{};
+
+  // J_i for every level from the current context.
+  void load_jacobians() {
+    hierarchy.for_each_level([&](auto& level, auto index) {
+      level.jacobian = Task<decltype(index)::value>::jacobian(context);
+    });
+  }
+
+  bool any_singular() const {
+    bool singular = false;
+    hierarchy.for_each_level([&](const auto& level, auto) { singular = singular || level.dropped_directions > 0; });
+    return singular;
+  }
+};
+
+// Task-space position and velocity errors of level I, x_id - x_i and
+// x-dot_id - J_i q-dot.
+template <typename Task, typename Context, typename Level, typename Ref, typename Scalar, int N>
+void task_errors(const Context& ctx, const Level& level, const Ref& ref, const Vec<Scalar, N>& qd,
+                 Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
+                 Vec<Scalar, Task::dim>& velocity_error) {
+  position_error = Task::error(ref.position, Task::value(ctx));
+  velocity.noalias() = level.jacobian * qd;
+  velocity_error = ref.velocity - velocity;
+}
+
+}  // namespace osftde

@@ -1,0 +1,27 @@
+// Instantiates the core templates for the scalar types and sizes the product
+// ships, under core/'s strict flags (-Wall -Wextra -Wpedantic -Wshadow -Werror
+// -fno-exceptions -fno-rtti). Nothing here is linked into an image.
+#include "osftde/controllers/osf.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/controllers/pseudo_inverse.hpp"
+#include "osftde/nominal_inertia.hpp"
+
+namespace osftde {
+
+template class OsftdeController<PlanarChain<double, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+template class OsfController<PlanarChain<double, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+template class PseudoInverseController<PlanarChain<double, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+
+template class OsftdeController<PlanarChain<float, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+template class OsfController<PlanarChain<float, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+
+template class OsftdeController<PlanarChain<double, 7>, EndEffectorPositionTask, EndEffectorOrientationTask,
+                                JointPostureTask<7>>;
+template class OsftdeController<PlanarChain<float, 12>, EndEffectorPositionTask, EndEffectorOrientationTask,
+                                JointPostureTask<12>>;
+
+template Vec<double, 3> inverse_dynamics(const PlanarChain<double, 3>&, const PlanarKinematics<double, 3>&,
+                                         const Vec<double, 3>&, const Vec<double, 3>&, double);
+template Mat<float, 12, 12> mass_matrix(const PlanarChain<float, 12>&, const PlanarKinematics<float, 12>&);
+
+}  // namespace osftde

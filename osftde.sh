@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The two README commands.
+#   ./osftde.sh main   install what is missing, build host-release, run the paper scenario, plot
+#   ./osftde.sh test   install what is missing, build host-debug (ASan/UBSan, Eigen malloc guard), run all tests
+set -euo pipefail
+cd "$(dirname "$0")"
+
+# Debian 12 packages each command needs.
+PKGS_BUILD=(cmake ninja-build g++ pkg-config libeigen3-dev libcpputest-dev)
+PKGS_PLOT=(python3-matplotlib)
+
+ensure_packages() {
+  local missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "osftde.sh: missing Debian packages: ${missing[*]}" >&2
+    echo "install them as root:  apt-get update && apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+  echo "osftde.sh: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+jobs=$(nproc 2>/dev/null || echo 2)
+
+case "${1:-}" in
+  main)
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_PLOT[@]}"
+    cmake --preset host-release >/dev/null
+    cmake --build --preset host-release -j "$jobs" --target host_sim
+    mkdir -p results
+    ./build/host-release/targets/host_sim --out results
+    # Debian's interpreter: it sees python3-matplotlib (a python3 earlier on PATH may not).
+    /usr/bin/python3 sim/scripts/plot_paper_table1.py results
+    ;;
+  test)
+    ensure_packages "${PKGS_BUILD[@]}"
+    cmake --preset host-debug >/dev/null
+    cmake --build --preset host-debug -j "$jobs"
+    ctest --preset host-debug -j "$jobs"
+    ;;
+  *)
+    echo "usage: $0 main|test" >&2
+    exit 2
+    ;;
+esac

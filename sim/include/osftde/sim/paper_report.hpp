@@ -1,0 +1,36 @@
+// Runs the whole Table I experiment and writes its results: the printed table
+// (ours beside the paper's), results/paper_table1.json, one CSV per run, and
+// the amplitude sweep that shows where a constant A_bar stops working.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "osftde/sim/paper_scenario.hpp"
+
+namespace osftde::sim {
+
+struct PaperNominalInertias {
+  NominalInertia exact_model;        // A_bar from the tool on the exact model (none, payload_5pct)
+  NominalInertia alternating_model;  // A_bar from the tool on the +5/-5/+5 % model (inertia_5pct, params_5pct)
+};
+
+// The eight rows of Table I in the order.
+std::vector<PaperCaseResult> run_paper_table1(const PaperScenarioOptions& o, const PaperNominalInertias& nominal,
+                                              bool keep_rows);
+
+void print_paper_table1(std::FILE* out, const std::vector<PaperCaseResult>& rows);
+bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows);
+bool write_case_csv(const std::string& path, const PaperCaseResult& r);
+
+struct SweepPoint {
+  double amplitude_deg;
+  PaperCaseResult osf, osftde;
+};
+std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& o, const PaperNominalInertias& nominal,
+                                            PaperModelError e, const std::vector<double>& amplitudes_deg);
+void print_amplitude_sweep(std::FILE* out, const std::vector<SweepPoint>& sweep, PaperModelError e);
+bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e);
+
+}  // namespace osftde::sim

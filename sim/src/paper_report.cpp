@@ -1,0 +1,124 @@
+#include "osftde/sim/paper_report.hpp"
+
+#include <cmath>
+#include <fstream>
+
+namespace osftde::sim {
+
+namespace {
+const NominalInertia& nominal_for(PaperModelError e, const PaperNominalInertias& n) {
+  return (e == PaperModelError::inertia_5pct || e == PaperModelError::params_5pct) ? n.alternating_model
+                                                                                   : n.exact_model;
+}
+
+// JSON has no infinity or NaN: a diverged run is written as null.
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+}  // namespace
+
+std::vector<PaperCaseResult> run_paper_table1(const PaperScenarioOptions& o, const PaperNominalInertias& nominal,
+                                              bool keep_rows) {
+  using C = PaperController;
+  using E = PaperModelError;
+  const std::pair<C, E> cases[] = {{C::pseudo_inverse, E::none}, {C::osf, E::none},
+                                   {C::osftde, E::none},         {C::osf, E::inertia_5pct},
+                                   {C::osftde, E::inertia_5pct}, {C::osf, E::params_5pct},
+                                   {C::osftde, E::params_5pct},  {C::osf, E::payload_5pct},
+                                   {C::osftde, E::payload_5pct}};
+  std::vector<PaperCaseResult> out;
+  for (const auto& [c, e] : cases) out.push_back(run_paper_case(c, e, o, nominal_for(e, nominal), keep_rows));
+  return out;
+}
+
+void print_paper_table1(std::FILE* f, const std::vector<PaperCaseResult>& rows) {
+  std::fprintf(f, "\nTable I (OSFTDE paper): max end-effector deviation and max orientation tracking error\n");
+  std::fprintf(f, "%-15s %-13s | %14s %14s | %12s %12s\n", "controller", "model_error", "ours dev [m]",
+               "ours ori [deg]", "paper [m]", "paper [deg]");
+  std::fprintf(f, "%.*s\n", 92, "--------------------------------------------------------------------------------------------");
+  for (const auto& r : rows) {
+    const char* pm = "";
+    const char* pd = "";
+    // The paper's Table I gives only the 5 % inertia-error rows.
+    if (r.model_error == PaperModelError::inertia_5pct && r.controller == PaperController::osf) pm = "0.0110", pd = "0.0067";
+    if (r.model_error == PaperModelError::inertia_5pct && r.controller == PaperController::osftde) pm = "0.0019", pd = "0.0010";
+    std::fprintf(f, "%-15s %-13s | %14.3e %14.3e | %12s %12s%s\n", to_string(r.controller), to_string(r.model_error),
+                 r.max_ee_deviation_m, r.max_orientation_error_deg, pm, pd, r.faulted ? "  (FAULT)" : "");
+  }
+}
+
+bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows) {
+  std::ofstream f(path);
+  f << "{\"rows\": [\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    f << "  {\"controller\": \"" << to_string(r.controller) << "\", \"model_error\": \"" << to_string(r.model_error)
+      << "\", \"max_ee_deviation_m\": " << json_number(r.max_ee_deviation_m)
+      << ", \"max_orientation_error_deg\": " << json_number(r.max_orientation_error_deg)
+      << ", \"faulted\": " << (r.faulted ? "true" : "false") << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
+  }
+  f << "]}\n";
+  return static_cast<bool>(f);
+}
+
+bool write_case_csv(const std::string& path, const PaperCaseResult& r) {
+  std::ofstream f(path);
+  const auto cols = PaperCaseResult::columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) f << (i ? "," : "") << cols[i];
+  f << "\n";
+  char buf[32];
+  for (const auto& row : r.rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%.10g", row[i]);
+      f << (i ? "," : "") << buf;
+    }
+    f << "\n";
+  }
+  return static_cast<bool>(f);
+}
+
+std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& base, const PaperNominalInertias& nominal,
+                                            PaperModelError e, const std::vector<double>& amplitudes_deg) {
+  std::vector<SweepPoint> out;
+  for (double a : amplitudes_deg) {
+    PaperScenarioOptions o = base;
+    o.swing_amplitude_deg = a;
+    out.push_back({a, run_paper_case(PaperController::osf, e, o, nominal_for(e, nominal), false),
+                   run_paper_case(PaperController::osftde, e, o, nominal_for(e, nominal), false)});
+  }
+  return out;
+}
+
+void print_amplitude_sweep(std::FILE* f, const std::vector<SweepPoint>& sweep, PaperModelError e) {
+  std::fprintf(f, "\nWhere a constant A_bar stops working: orientation swing amplitude sweep (%s)\n", to_string(e));
+  std::fprintf(f, "(TDE condition: max along the flown path of ||I - A(q)^-1 A_bar|| in the energy norm / 2-norm)\n");
+  std::fprintf(f, "%10s | %12s %12s | %12s %12s | %8s %8s\n", "swing[deg]", "OSF dev[m]", "OSF ori[deg]",
+               "TDE dev[m]", "TDE ori[deg]", "energy", "2-norm");
+  for (const auto& p : sweep)
+    std::fprintf(f, "%10.1f | %12.3e %12.3e | %12.3e %12.3e | %8.3f %8.3f\n", p.amplitude_deg,
+                 p.osf.max_ee_deviation_m, p.osf.max_orientation_error_deg, p.osftde.max_ee_deviation_m,
+                 p.osftde.max_orientation_error_deg, p.osftde.max_tde_energy_norm, p.osftde.max_tde_norm2);
+}
+
+bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e) {
+  std::ofstream f(path);
+  f << "{\"model_error\": \"" << to_string(e) << "\", \"points\": [\n";
+  for (std::size_t i = 0; i < sweep.size(); ++i) {
+    const auto& p = sweep[i];
+    f << "  {\"swing_amplitude_deg\": " << json_number(p.amplitude_deg)
+      << ", \"osf_max_ee_deviation_m\": " << json_number(p.osf.max_ee_deviation_m)
+      << ", \"osf_max_orientation_error_deg\": " << json_number(p.osf.max_orientation_error_deg)
+      << ", \"osftde_max_ee_deviation_m\": " << json_number(p.osftde.max_ee_deviation_m)
+      << ", \"osftde_max_orientation_error_deg\": " << json_number(p.osftde.max_orientation_error_deg)
+      << ", \"max_tde_energy_norm\": " << json_number(p.osftde.max_tde_energy_norm)
+      << ", \"max_tde_norm2\": " << json_number(p.osftde.max_tde_norm2) << "}"
+      << (i + 1 < sweep.size() ? "," : "") << "\n";
+  }
+  f << "]}\n";
+  return static_cast<bool>(f);
+}
+
+}  // namespace osftde::sim

@@ -1,0 +1,151 @@
+#include "osftde/sim/paper_scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "osftde/controllers/osf.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/controllers/pseudo_inverse.hpp"
+#include "osftde/nominal_inertia.hpp"
+#include "osftde/sim/planar_plant.hpp"
+
+namespace osftde::sim {
+
+namespace {
+using Arm = PlanarChain<double, 3>;
+using Tasks2 = std::tuple<EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Osf = OsfController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Pinv = PseudoInverseController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Refs = Osftde::References;
+using Gains = Osftde::Gains;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+Gains make_gains(const PaperScenarioOptions& o) {
+  Gains g;
+  std::get<0>(g).kp.setConstant(o.kp_position);
+  std::get<0>(g).kv.setConstant(o.kv_position);
+  std::get<1>(g).kp.setConstant(o.kp_orientation);
+  std::get<1>(g).kv.setConstant(o.kv_orientation);
+  return g;
+}
+}  // namespace
+
+const char* to_string(PaperController c) {
+  switch (c) {
+    case PaperController::pseudo_inverse: return "pseudo_inverse";
+    case PaperController::osf: return "osf";
+    case PaperController::osftde: return "osftde";
+  }
+  return "?";
+}
+
+const char* to_string(PaperModelError e) {
+  switch (e) {
+    case PaperModelError::none: return "none";
+    case PaperModelError::inertia_5pct: return "inertia_5pct";
+    case PaperModelError::params_5pct: return "params_5pct";
+    case PaperModelError::payload_5pct: return "payload_5pct";
+  }
+  return "?";
+}
+
+std::vector<std::string> PaperCaseResult::columns() {
+  return {"t",   "q0",   "q1",   "q2",     "qd0", "qd1",   "qd2",        "tau0",
+          "tau1", "tau2", "ee_x", "ee_y", "ee_dev", "phi", "phi_d", "phi_err_deg"};
+}
+
+void OrientationSwing::sample(double t, double& phi, double& phid, double& phidd) const {
+  const double c = std::cos(omega * t), s = std::sin(omega * t);
+  const double u = 0.5 * (1.0 - c);  // u' = w s / 2, u'' = w^2 c / 2
+  phi = phi0 + amplitude * u * u;
+  phid = amplitude * 2.0 * u * (0.5 * omega * s);
+  phidd = amplitude * 2.0 * ((0.5 * omega * s) * (0.5 * omega * s) + u * (0.5 * omega * omega * c));
+}
+
+PaperCaseModels paper_case_models(PaperModelError e, double r) {
+  const Arm exact = paper_3dof_arm<double>();
+  const Arm alternating = scale_link_inertia(exact, {r, -r, r});
+  const Arm heavier = scale_link_inertia(exact, {r, r, r});
+  switch (e) {
+    case PaperModelError::none: return {exact, exact, exact};
+    case PaperModelError::inertia_5pct: return {exact, alternating, exact};
+    case PaperModelError::params_5pct: return {exact, alternating, alternating};
+    case PaperModelError::payload_5pct: return {heavier, exact, exact};
+  }
+  return {exact, exact, exact};
+}
+
+PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const PaperScenarioOptions& o,
+                               const NominalInertia& nominal, bool keep_rows) {
+  const PaperCaseModels models = paper_case_models(err, o.relative_error);
+  PlanarPlant<double, 3>::Config pc;
+  pc.model = models.plant;
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  PlanarPlant<double, 3> plant(pc);
+  plant.reset(o.initial_posture);
+
+  PlanarKinematics<double, 3> kin;
+  forward_kinematics(models.plant, o.initial_posture, kin);
+  const Vec<double, 3> pose0 = end_effector_pose(kin);
+  OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * M_PI / o.swing_period};
+
+  const Gains gains = make_gains(o);
+  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
+  Osftde osftde({models.controller_inertia, nominal.inverse, o.period, gains, limit});
+  Osf osf({models.controller_inertia, models.controller_nonlinear, gains, limit});
+  Pinv pinv({models.controller_nonlinear, gains, limit});
+
+  const Mat<double, 3, 3> nominal_inertia = nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity());
+  PaperCaseResult res;
+  res.controller = which;
+  res.model_error = err;
+  const long steps = static_cast<long>(std::llround((o.settle_time + o.duration) / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  Refs refs;
+  std::get<0>(refs).position = pose0.head<2>();
+  for (long k = 0; k <= steps; ++k) {
+    const double t = static_cast<double>(k) * o.period;
+    double phi_d, phid_d, phidd_d;
+    const bool scored = t >= o.settle_time - 0.5 * o.period;
+    swing.sample(scored ? t - o.settle_time : 0.0, phi_d, phid_d, phidd_d);
+    std::get<1>(refs).position(0) = phi_d;
+    std::get<1>(refs).velocity(0) = phid_d;
+    std::get<1>(refs).acceleration(0) = phidd_d;
+
+    const JointMeasurement<double, 3> m = plant.measure();
+    StepOutput<double, 3> out;
+    switch (which) {
+      case PaperController::osftde: out = osftde.step(m, refs); break;
+      case PaperController::osf: out = osf.step(m, refs); break;
+      case PaperController::pseudo_inverse: out = pinv.step(m, refs); break;
+    }
+    if (is_fault(out.status)) res.faulted = true;
+
+    forward_kinematics(models.plant, plant.q(), kin);
+    const Vec<double, 3> pose = end_effector_pose(kin);
+    const double dev = (pose.head<2>() - pose0.head<2>()).norm();
+    const double phi_err = wrap_angle(phi_d - pose(2)) * kRadToDeg;
+    if (scored) {
+      const Mat<double, 3, 3> a_true = mass_matrix(models.plant, kin);
+      res.max_tde_energy_norm =
+          std::max(res.max_tde_energy_norm, tde_stability_norm<double, 3>(a_true, nominal_inertia, TdeNorm::energy));
+      res.max_tde_norm2 =
+          std::max(res.max_tde_norm2, tde_stability_norm<double, 3>(a_true, nominal_inertia, TdeNorm::norm2));
+      res.max_ee_deviation_m = std::max(res.max_ee_deviation_m, dev);
+      res.max_orientation_error_deg = std::max(res.max_orientation_error_deg, std::abs(phi_err));
+      if (!std::isfinite(dev)) res.max_ee_deviation_m = INFINITY;
+    }
+    if (keep_rows) {
+      const auto& q = plant.q();
+      const auto& qd = plant.qd();
+      res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), out.torque(0), out.torque(1), out.torque(2),
+                          pose(0), pose(1), dev, pose(2), phi_d, phi_err});
+    }
+    if (k < steps) plant.step(out.torque);
+  }
+  return res;
+}
+
+}  // namespace osftde::sim

@@ -1,0 +1,33 @@
+# targets/: one folder per executable image. Thin: wiring, no logic.
+
+add_executable(nominal_inertia_tool nominal_inertia_tool/main.cpp)
+target_link_libraries(nominal_inertia_tool PRIVATE osftde::core)
+target_compile_options(nominal_inertia_tool PRIVATE ${OSFTDE_WARNINGS})
+
+# A_bar for the paper's arm, computed offline at build time from the model the
+# controller believes in: grid +/- 15 deg per joint around the initial posture
+# (30, 60, 30) deg, 7 points per joint, scale chosen by the energy norm.
+set(OSFTDE_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
+set(OSFTDE_NOMINAL_ARGS --center 30,60,30 --half-width 15 --points 7 --norm energy)
+set(nominal_headers)
+foreach(variant paper_arm paper_arm_alternating_5pct)
+  set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_${variant}.hpp)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
+    COMMAND nominal_inertia_tool --model ${variant} ${OSFTDE_NOMINAL_ARGS} --name ${variant} --out ${header}
+    DEPENDS nominal_inertia_tool
+    COMMENT "Choosing the nominal inertia A_bar for ${variant} (offline TDE stability check)"
+    VERBATIM)
+  list(APPEND nominal_headers ${header})
+endforeach()
+add_custom_target(osftde_nominal_inertia_headers DEPENDS ${nominal_headers})
+add_library(osftde_generated INTERFACE)
+add_library(osftde::generated ALIAS osftde_generated)
+target_include_directories(osftde_generated INTERFACE ${OSFTDE_GENERATED_DIR})
+target_link_libraries(osftde_generated INTERFACE osftde::core)
+add_dependencies(osftde_generated osftde_nominal_inertia_headers)
+
+add_executable(host_sim host_sim/main.cpp)
+target_link_libraries(host_sim PRIVATE osftde::sim osftde::generated)
+target_compile_options(host_sim PRIVATE ${OSFTDE_WARNINGS})

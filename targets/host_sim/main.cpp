@@ -1,0 +1,89 @@
+// Host simulation image: the firmware's controllers against the in-process
+// plant, running the OSFTDE paper's experiment (Table I, Figs. 2-3).
+//
+//   host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C]
+//
+// --nominal-identity C replaces the tool's A_bar by C * I (kg m^2) in the
+// OSFTDE rows, to compare with the textbook diagonal choice.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "osftde/sim/paper_report.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
+
+namespace {
+void describe(const osftde::NominalInertiaTable<3>& t) {
+  std::printf("A_bar[%s]: s = %.4f x A(q0); worst over +/-%.0f deg grid: energy norm %.3f, 2-norm %.3f; "
+              "admissible %.4f < s < %.4f; 2-norm < 1 within +/-%.1f deg\n",
+              t.model, t.scale, t.grid_half_width_deg, t.worst_energy_norm, t.worst_norm2, t.admissible_min,
+              t.admissible_max, t.norm2_half_width_deg);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace osftde;
+  using namespace osftde::sim;
+  std::string out_dir = "results";
+  PaperScenarioOptions o;
+  bool sweep = true;
+  double identity_nominal = 0.0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "host_sim: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--out") out_dir = value();
+    else if (a == "--duration") o.duration = std::atof(value());
+    else if (a == "--amplitude") o.swing_amplitude_deg = std::atof(value());
+    else if (a == "--no-sweep") sweep = false;
+    else if (a == "--nominal-identity") identity_nominal = std::atof(value());
+    else {
+      std::fprintf(stderr,
+                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C]\n");
+      return 2;
+    }
+  }
+  namespace fs = std::filesystem;
+  fs::create_directories(fs::path(out_dir) / "paper_table1");
+
+  const auto& exact = generated::paper_arm;
+  const auto& alternating = generated::paper_arm_alternating_5pct;
+  PaperNominalInertias nominal{{table_matrix<double, 3>(exact.nominal_inertia_inverse)},
+                               {table_matrix<double, 3>(alternating.nominal_inertia_inverse)}};
+  if (identity_nominal > 0.0) {
+    nominal.exact_model.inverse = Mat<double, 3, 3>::Identity() / identity_nominal;
+    nominal.alternating_model.inverse = nominal.exact_model.inverse;
+    std::printf("OSFTDE rows use A_bar = %.4g I instead of the tool's A_bar\n", identity_nominal);
+  }
+  std::printf("OSFTDE paper scenario: 3-DOF planar arm (0.5 m, 1 kg uniform links), q0 = (30, 60, 30) deg,\n"
+              "task 1 end-effector (x, y) held, task 2 orientation swing %.1f deg ((1-cos)^2 profile, %.1f s period),\n"
+              "%.1f s settle then %.1f s scored, control %.0f Hz, plant RK4 x%d, kp = %.0f, kv = %.0f\n",
+              o.swing_amplitude_deg, o.swing_period, o.settle_time, o.duration, 1.0 / o.period, o.substeps,
+              o.kp_position, o.kv_position);
+  describe(exact);
+  describe(alternating);
+
+  const auto rows = run_paper_table1(o, nominal, /*keep_rows=*/true);
+  print_paper_table1(stdout, rows);
+  bool ok = write_paper_table1_json((fs::path(out_dir) / "paper_table1.json").string(), rows);
+  for (const auto& r : rows) {
+    const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) + ".csv";
+    ok = write_case_csv((fs::path(out_dir) / "paper_table1" / name).string(), r) && ok;
+  }
+  if (sweep) {
+    const auto s = run_amplitude_sweep(o, nominal, PaperModelError::params_5pct,
+                                       {-60, -50, -40, -30, -20, -10, -5, 5, 10, 12.5, 15, 17.5, 20});
+    print_amplitude_sweep(stdout, s, PaperModelError::params_5pct);
+    ok = write_amplitude_sweep_json((fs::path(out_dir) / "paper_amplitude_sweep.json").string(), s,
+                                    PaperModelError::params_5pct) && ok;
+  }
+  std::printf("\nwrote %s/paper_table1.json, %s/paper_table1/*.csv\n", out_dir.c_str(), out_dir.c_str());
+  return ok ? 0 : 1;
+}

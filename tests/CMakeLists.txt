@@ -1,0 +1,45 @@
+# CppUTest suites, one ctest entry per TEST, labelled unit / sim.
+# Debian 12's CppUTestConfig.cmake is broken (prefix computed one level too
+# deep); its pkg-config file works.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
+
+# An OBJECT library, so the __wrap_* definitions are always linked in (an
+# archive member nobody references directly would be skipped).
+add_library(osftde_test_support OBJECT support/main.cpp support/alloc_counter.cpp)
+target_link_libraries(osftde_test_support PUBLIC PkgConfig::CPPUTEST osftde::core)
+target_include_directories(osftde_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+# Count every malloc-family call made from code linked into the test binaries
+# (ours, Eigen's inline code, CppUTest's operator new).
+target_link_options(osftde_test_support PUBLIC
+  -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=aligned_alloc -Wl,--wrap=posix_memalign)
+
+function(osftde_add_test_suite target)
+  cmake_parse_arguments(A "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 300)
+  endif()
+  add_executable(${target} ${A_SOURCES})
+  target_link_libraries(${target} PRIVATE osftde_test_support ${A_LIBS})
+  target_compile_options(${target} PRIVATE ${OSFTDE_WARNINGS})
+  set(list_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_tests.cmake)
+  if(NOT EXISTS ${list_file})
+    file(WRITE ${list_file} "add_test(${target}.NOT_BUILT ${CMAKE_COMMAND} -E false)\n")
+  endif()
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DEXECUTABLE=$<TARGET_FILE:${target}> -DOUT=${list_file} -DNAME=${target}
+            -DLABEL=${A_LABEL} -DTIMEOUT=${A_TIMEOUT} -P ${PROJECT_SOURCE_DIR}/cmake/cpputest_discover.cmake
+    COMMENT "Listing the tests of ${target}" VERBATIM)
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${list_file})
+endfunction()
+
+osftde_add_test_suite(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
+osftde_add_test_suite(test_dynamics LABEL unit SOURCES unit/test_dynamics.cpp)
+osftde_add_test_suite(test_hierarchy LABEL unit SOURCES unit/test_hierarchy.cpp)
+osftde_add_test_suite(test_reference LABEL unit SOURCES unit/test_reference.cpp)
+osftde_add_test_suite(test_controllers LABEL unit SOURCES unit/test_controllers.cpp LIBS osftde::sim)
+osftde_add_test_suite(test_no_allocation LABEL unit SOURCES unit/test_no_allocation.cpp)
+osftde_add_test_suite(test_nominal_inertia LABEL unit SOURCES unit/test_nominal_inertia.cpp LIBS osftde::generated)
+osftde_add_test_suite(test_plant LABEL sim SOURCES sim/test_plant.cpp LIBS osftde::sim)
+osftde_add_test_suite(test_paper_scenario LABEL sim SOURCES sim/test_paper_scenario.cpp
+                      LIBS osftde::sim osftde::generated)

@@ -1,0 +1,146 @@
+// Task hierarchy: dynamic consistency (eq. 7), task inertias, projector
+// properties, and behaviour at a singular posture.
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include "osftde/planar_tasks.hpp"
+#include "osftde/task_hierarchy.hpp"
+#include "test_util.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+using osftde::test::max_abs_diff;
+using osftde::test::random_spd;
+using osftde::test::random_vec;
+
+namespace {
+constexpr int N = 6;
+using H3 = TaskHierarchy<double, N, 2, 1, 2>;
+
+// Three tasks of sizes 2, 1, 2 on a 6-link chain: end-effector position,
+// end-effector orientation, and the position of the 3rd joint.
+void load_random_tasks(std::mt19937& rng, H3& h, const PlanarChain<double, N>& m) {
+  const Vec<double, N> q = random_vec<N>(rng, -M_PI, M_PI);
+  PlanarKinematics<double, N> k;
+  forward_kinematics(m, q, k);
+  const Mat<double, 3, N> j = end_effector_jacobian(k);
+  h.level<0>().jacobian = j.topRows<2>();
+  h.level<1>().jacobian = j.bottomRows<1>();
+  Mat<double, 2, N> j_mid = Mat<double, 2, N>::Zero();
+  for (int c = 0; c < 2; ++c) j_mid.col(c) = Vec2<double>(-(k.joint_position[2] - k.joint_position[c]).y(),
+                                                         (k.joint_position[2] - k.joint_position[c]).x());
+  h.level<2>().jacobian = j_mid;
+}
+}  // namespace
+
+TEST_GROUP(Hierarchy){};
+
+TEST(Hierarchy, DynamicConsistencyHoldsForThreeTasks) {
+  std::mt19937 rng(31);
+  const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    H3 h;
+    load_random_tasks(rng, h, m);
+    const Mat<double, N, N> a_bar = random_spd<N>(rng, 0.1);
+    const Mat<double, N, N> a_bar_inv = a_bar.inverse();
+    h.update(a_bar_inv);
+    // (7): J_i A_bar^-1 N_prev(j)^T = 0 for i < j.
+    const auto& n1 = h.level<1>().null_space_projector;
+    const auto& n2 = h.level<2>().null_space_projector;
+    CHECK(max_abs_diff(h.level<0>().jacobian * a_bar_inv * n1.transpose(), Mat<double, 2, N>::Zero()) < 1e-10);
+    CHECK(max_abs_diff(h.level<0>().jacobian * a_bar_inv * n2.transpose(), Mat<double, 2, N>::Zero()) < 1e-10);
+    CHECK(max_abs_diff(h.level<1>().jacobian * a_bar_inv * n2.transpose(), Mat<double, 1, N>::Zero()) < 1e-10);
+    // Every task inertia is symmetric positive definite and equals (12).
+    h.for_each_level([&](const auto& lvl, auto) {
+      const auto& lam = lvl.task_inertia;
+      CHECK(max_abs_diff(lam, lam.transpose()) < 1e-9 * lam.norm());
+      using L = std::decay_t<decltype(lam)>;
+      Eigen::SelfAdjointEigenSolver<L> eig(lam);
+      CHECK(eig.eigenvalues().minCoeff() > 0.0);
+      const L direct = (lvl.task_consistent_jacobian * a_bar_inv * lvl.task_consistent_jacobian.transpose()).inverse();
+      CHECK(max_abs_diff(lam, direct) < 1e-8 * direct.norm());
+      // J_i|prev(i) J_i|prev(i)^{A+} = I.
+      CHECK(max_abs_diff(lvl.task_consistent_jacobian * lvl.dynamically_consistent_inverse, L::Identity()) < 1e-9);
+      CHECK_EQUAL(0, lvl.dropped_directions);
+    });
+  }
+}
+
+TEST(Hierarchy, ProjectorsAreIdempotentAndDynamicallyConsistent) {
+  std::mt19937 rng(32);
+  const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
+  H3 h;
+  load_random_tasks(rng, h, m);
+  const Mat<double, N, N> a_bar_inv = random_spd<N>(rng, 0.1).inverse();
+  h.update(a_bar_inv);
+  const auto& n2 = h.level<2>().null_space_projector;
+  CHECK(max_abs_diff(n2 * n2, n2) < 1e-10);
+  // N A^-1 = A^-1 N^T: the projector is self-adjoint in the metric of A.
+  CHECK(max_abs_diff(n2 * a_bar_inv, a_bar_inv * n2.transpose()) < 1e-10);
+  // Five task rows on six joints leave a one-dimensional null space (trace = rank).
+  const Mat<double, N, N> residual = h.residual_null_space_projector();
+  CHECK(std::abs(residual.trace() - 1.0) < 1e-9);
+}
+
+TEST(Hierarchy, IdentityMetricGivesMoorePenroseProjector) {
+  std::mt19937 rng(33);
+  const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
+  H3 h;
+  load_random_tasks(rng, h, m);
+  h.update(Mat<double, N, N>::Identity());
+  const Mat<double, 2, N> j1 = h.level<0>().jacobian;
+  const Mat<double, N, 2> pinv = j1.transpose() * (j1 * j1.transpose()).inverse();
+  CHECK(max_abs_diff(h.level<1>().null_space_projector, Mat<double, N, N>::Identity() - pinv * j1) < 1e-12);
+}
+
+TEST(Hierarchy, TaskWithNoRemainingFreedomIsDroppedNotInverted) {
+  // Paper arm: (x, y) and phi use all three joints; a fourth task (a joint
+  // angle) has nothing left. Its task inertia must be zero, not 1/round-off.
+  const auto m = paper_3dof_arm<double>();
+  PlanarKinematics<double, 3> k;
+  forward_kinematics(m, Vec<double, 3>(0.4, 0.9, 0.5), k);
+  const Mat<double, 3, 3> j = end_effector_jacobian(k);
+  TaskHierarchy<double, 3, 2, 1, 1> h;
+  h.level<0>().jacobian = j.topRows<2>();
+  h.level<1>().jacobian = j.bottomRows<1>();
+  h.level<2>().jacobian = Mat<double, 1, 3>(0.0, 1.0, 0.0);
+  PlanarKinematics<double, 3> k2 = k;
+  h.update(mass_matrix(m, k2).inverse());
+  CHECK_EQUAL(0, h.level<0>().dropped_directions);
+  CHECK_EQUAL(0, h.level<1>().dropped_directions);
+  CHECK_EQUAL(1, h.level<2>().dropped_directions);
+  DOUBLES_EQUAL(0.0, h.level<2>().task_inertia(0, 0), 0.0);
+  CHECK(h.level<2>().dynamically_consistent_inverse.allFinite());
+}
+
+TEST(Hierarchy, StaysBoundedOnBothSidesOfTheStretchedSingularity) {
+  // The end-effector position task of the paper arm loses rank when the arm is
+  // stretched (q1 = q2 = 0). Approach it from both sides and sit on it.
+  const auto m = paper_3dof_arm<double>();
+  double largest_finite = 0.0;
+  for (double e : {-1e-2, -1e-4, -1e-7, 0.0, 1e-7, 1e-4, 1e-2}) {
+    PlanarKinematics<double, 3> k;
+    forward_kinematics(m, Vec<double, 3>(0.3, e, e), k);
+    const Mat<double, 3, 3> j = end_effector_jacobian(k);
+    TaskHierarchy<double, 3, 2, 1> h;
+    h.level<0>().jacobian = j.topRows<2>();
+    h.level<1>().jacobian = j.bottomRows<1>();
+    h.update(mass_matrix(m, k).inverse());
+    CHECK(h.level<0>().task_inertia.allFinite());
+    CHECK(h.level<1>().task_inertia.allFinite());
+    CHECK(h.level<0>().dynamically_consistent_inverse.allFinite());
+    if (std::abs(e) <= 1e-7) {
+      CHECK(h.level<0>().dropped_directions >= 1);  // the radial direction is lost
+    } else if (std::abs(e) >= 1e-2) {
+      CHECK_EQUAL(0, h.level<0>().dropped_directions);
+    }
+    if (h.level<0>().dropped_directions == 0)
+      largest_finite = std::max(largest_finite, h.level<0>().task_inertia.norm());
+    // Bounded: never more than the regularisation allows (|J|^2 |A^-1| / threshold).
+    CHECK(h.level<0>().task_inertia.norm() < 1e12);
+  }
+  CHECK(largest_finite > 10.0);  // it does grow towards the singularity
+}

@@ -1,0 +1,95 @@
+// The control path never allocates: every controller's step() runs under
+// Eigen's runtime malloc guard (debug build, EIGEN_RUNTIME_NO_MALLOC) and
+// under a counting allocator wrapped around malloc (every build).
+#include <vector>
+
+#include <Eigen/LU>
+
+#include "alloc_counter.hpp"
+#include "osftde/controllers/osf.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/controllers/pseudo_inverse.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+
+namespace {
+struct EigenMallocForbidden {
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+  EigenMallocForbidden() { Eigen::internal::set_is_malloc_allowed(false); }
+  ~EigenMallocForbidden() { Eigen::internal::set_is_malloc_allowed(true); }
+#endif
+};
+
+template <typename Controller, int N>
+std::size_t allocations_in_steps(Controller& ctrl, const JointMeasurement<double, N>& m,
+                                 const typename Controller::References& refs) {
+  test::CountAllocations count;
+  EigenMallocForbidden guard;
+  for (int i = 0; i < 100; ++i) {
+    JointMeasurement<double, N> mi = m;
+    mi.qd *= 1.0 + 0.001 * i;
+    const auto out = ctrl.step(mi, refs);
+    (void)out;
+  }
+  return count.count();
+}
+
+template <typename Gains>
+void set_gains(Gains& g) {
+  std::apply([&](auto&... level) { ((level.kp.setConstant(100.0), level.kv.setConstant(20.0)), ...); }, g);
+}
+}  // namespace
+
+TEST_GROUP(NoAllocation){};
+
+TEST(NoAllocation, CounterSeesAnAllocation) {
+  // Positive control: the counter does see heap use.
+  test::CountAllocations count;
+  std::vector<double> v(16, 1.0);
+  CHECK(count.count() >= 1);
+  CHECK(v[3] == 1.0);
+}
+
+TEST(NoAllocation, PaperArmControllersDoNotAllocate) {
+  using Arm = PlanarChain<double, 3>;
+  using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+  using Osf = OsfController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+  using Pinv = PseudoInverseController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+  const Arm arm = paper_3dof_arm<double>();
+  JointMeasurement<double, 3> m;
+  m.q = Vec<double, 3>(0.5, 1.0, 0.5);
+  m.qd = Vec<double, 3>(0.1, -0.2, 0.3);
+  PlanarKinematics<double, 3> k;
+  forward_kinematics(arm, m.q, k);
+  const Mat<double, 3, 3> a_inv = mass_matrix(arm, k).inverse();
+
+  Osftde::Config tc{arm, a_inv, 1e-3, {}, Vec<double, 3>::Constant(100.0)};
+  set_gains(tc.gains);
+  Osftde osftde(tc);
+  Osf osf({arm, arm, tc.gains, tc.torque_limit});
+  Pinv pinv({arm, tc.gains, tc.torque_limit});
+  Osftde::References refs;
+  std::get<0>(refs).position = Vec<double, 2>(0.1, 1.0);
+  std::get<1>(refs).velocity(0) = 0.3;
+  CHECK_EQUAL(0u, allocations_in_steps(osftde, m, refs));
+  CHECK_EQUAL(0u, allocations_in_steps(osf, m, refs));
+  CHECK_EQUAL(0u, allocations_in_steps(pinv, m, refs));
+}
+
+TEST(NoAllocation, SevenJointThreeTaskOsftdeDoesNotAllocate) {
+  using Arm = PlanarChain<double, 7>;
+  using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask, JointPostureTask<7>>;
+  const Arm arm = uniform_rod_chain<double, 7>(0.2, 1.0);
+  JointMeasurement<double, 7> m;
+  m.q.setConstant(0.3);
+  m.qd.setConstant(0.1);
+  PlanarKinematics<double, 7> k;
+  forward_kinematics(arm, m.q, k);
+  Osftde::Config tc{arm, mass_matrix(arm, k).inverse(), 1e-3, {}, Vec<double, 7>::Constant(100.0)};
+  set_gains(tc.gains);
+  Osftde osftde(tc);
+  Osftde::References refs;
+  CHECK_EQUAL(0u, allocations_in_steps(osftde, m, refs));
+}
