@@ -1,5 +1,5 @@
 // Fixed-size Eigen aliases used throughout core/. Every size is known at
-// compile time: nothing in core/ may use Eigen::Dynamic.
+// compile time: nothing in core/ may use dynamic-size Eigen types.
 #pragma once
 
 #include <Eigen/Core>
