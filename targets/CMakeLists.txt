@@ -31,3 +31,9 @@ add_dependencies(osftde_generated osftde_nominal_inertia_headers)
 add_executable(host_sim host_sim/main.cpp)
 target_link_libraries(host_sim PRIVATE osftde::sim osftde::generated)
 target_compile_options(host_sim PRIVATE ${OSFTDE_WARNINGS})
+# Cycle-time benchmark per DOF: a release-build target of its own, not a test
+# (the debug/sanitizer preset leaves it out; see README).
+option(OSFTDE_BUILD_BENCH "Build the cycle-time benchmark" ON)
+if(OSFTDE_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_cycle/CMakeLists.txt)
+  add_subdirectory(bench_cycle)
+endif()

@@ -40,6 +40,8 @@ osftde_add_test_suite(test_reference LABEL unit SOURCES unit/test_reference.cpp)
 osftde_add_test_suite(test_controllers LABEL unit SOURCES unit/test_controllers.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_no_allocation LABEL unit SOURCES unit/test_no_allocation.cpp)
 osftde_add_test_suite(test_nominal_inertia LABEL unit SOURCES unit/test_nominal_inertia.cpp LIBS osftde::generated)
+osftde_add_test_suite(test_schedule LABEL unit SOURCES unit/test_schedule.cpp LIBS osftde::sim)
+osftde_add_test_suite(test_control_task LABEL sim SOURCES sim/test_control_task.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_plant LABEL sim SOURCES sim/test_plant.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_paper_scenario LABEL sim SOURCES sim/test_paper_scenario.cpp
                       LIBS osftde::sim osftde::generated)

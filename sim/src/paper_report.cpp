@@ -50,6 +50,27 @@ void print_paper_table1(std::FILE* f, const std::vector<PaperCaseResult>& rows) 
   }
 }
 
+void print_loop_timing(std::FILE* f, const std::vector<PaperCaseResult>& rows, bool realtime) {
+  std::uint64_t ticks = 0, overruns = 0, skipped = 0;
+  bool stopped = false;
+  for (const auto& r : rows) {
+    ticks += r.loop.ticks_run;
+    overruns += r.loop.overruns;
+    skipped += r.loop.ticks_skipped;
+    stopped = stopped || r.safe_stop;
+  }
+  std::fprintf(f, "\nfirmware loop (%s): %llu ticks, %llu overruns, %llu skipped, safe stop: %s\n",
+               realtime ? "wall-clock paced" : "simulated time", static_cast<unsigned long long>(ticks),
+               static_cast<unsigned long long>(overruns), static_cast<unsigned long long>(skipped),
+               stopped ? "YES" : "no");
+  if (!realtime) return;
+  for (const auto& r : rows) {
+    std::fprintf(f, "%s / %s\n", to_string(r.controller), to_string(r.model_error));
+    r.wakeup_latency.print_summary(f, "  wake-up");
+    r.control_compute.print_summary(f, "  control");
+  }
+}
+
 bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows) {
   std::ofstream f(path);
   f << "{\"rows\": [\n";

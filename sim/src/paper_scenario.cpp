@@ -7,7 +7,12 @@
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
 #include "osftde/nominal_inertia.hpp"
+#include "osftde/hal/control_task.hpp"
+#include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/hal/posix_clock.hpp"
+#include "osftde/sim/in_process_bus.hpp"
 #include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/virtual_clock.hpp"
 
 namespace osftde::sim {
 
@@ -76,58 +81,61 @@ PaperCaseModels paper_case_models(PaperModelError e, double r) {
   return {exact, exact, exact};
 }
 
-PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const PaperScenarioOptions& o,
-                               const NominalInertia& nominal, bool keep_rows) {
-  const PaperCaseModels models = paper_case_models(err, o.relative_error);
+namespace {
+
+// Control 1 kHz, supervision 100 Hz, telemetry 10 Hz; budgets checked at compile time.
+constexpr hal::StaticSchedule<3> kPaperSchedule{
+    1'000'000, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};
+static_assert(kPaperSchedule.valid(), "the paper scenario's schedule must fit its tick");
+
+template <typename Clock, typename Controller>
+void run_through_loop(Clock& clock, Controller& controller, PaperController which, PaperModelError err,
+                      const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
+                      bool keep_rows, PaperCaseResult& res) {
   PlanarPlant<double, 3>::Config pc;
   pc.model = models.plant;
   pc.period = o.period;
   pc.substeps = o.substeps;
   PlanarPlant<double, 3> plant(pc);
   plant.reset(o.initial_posture);
+  InProcessBus<double, 3> bus(plant);
+  hal::RingTrace<256> trace;
+  hal::ControlTask<InProcessBus<double, 3>, Controller> task(bus, controller, trace, {});
 
   PlanarKinematics<double, 3> kin;
   forward_kinematics(models.plant, o.initial_posture, kin);
   const Vec<double, 3> pose0 = end_effector_pose(kin);
-  OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * M_PI / o.swing_period};
-
-  const Gains gains = make_gains(o);
-  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
-  Osftde osftde({models.controller_inertia, nominal.inverse, o.period, gains, limit});
-  Osf osf({models.controller_inertia, models.controller_nonlinear, gains, limit});
-  Pinv pinv({models.controller_nonlinear, gains, limit});
-
+  const OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * M_PI / o.swing_period};
   const Mat<double, 3, 3> nominal_inertia = nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity());
-  PaperCaseResult res;
+
   res.controller = which;
   res.model_error = err;
   const long steps = static_cast<long>(std::llround((o.settle_time + o.duration) / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+
   Refs refs;
   std::get<0>(refs).position = pose0.head<2>();
-  for (long k = 0; k <= steps; ++k) {
-    const double t = static_cast<double>(k) * o.period;
-    double phi_d, phid_d, phidd_d;
-    const bool scored = t >= o.settle_time - 0.5 * o.period;
-    swing.sample(scored ? t - o.settle_time : 0.0, phi_d, phid_d, phidd_d);
+  double phi_d = pose0(2);
+  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
+    const double t = static_cast<double>(stamp) * 1e-9;
+    const bool swinging = t >= o.settle_time - 0.5 * o.period;
+    double phid_d, phidd_d;
+    swing.sample(swinging ? t - o.settle_time : 0.0, phi_d, phid_d, phidd_d);
     std::get<1>(refs).position(0) = phi_d;
     std::get<1>(refs).velocity(0) = phid_d;
     std::get<1>(refs).acceleration(0) = phidd_d;
+    return refs;
+  };
 
-    const JointMeasurement<double, 3> m = plant.measure();
-    StepOutput<double, 3> out;
-    switch (which) {
-      case PaperController::osftde: out = osftde.step(m, refs); break;
-      case PaperController::osf: out = osf.step(m, refs); break;
-      case PaperController::pseudo_inverse: out = pinv.step(m, refs); break;
-    }
-    if (is_fault(out.status)) res.faulted = true;
-
+  auto control = [&](std::uint64_t, hal::TimeNs now) {
+    const Vec<double, 3> tau = task.cycle(now, references_at);
+    if (is_fault(task.last_status())) res.faulted = true;
+    const double t = plant.time();
     forward_kinematics(models.plant, plant.q(), kin);
     const Vec<double, 3> pose = end_effector_pose(kin);
     const double dev = (pose.head<2>() - pose0.head<2>()).norm();
     const double phi_err = wrap_angle(phi_d - pose(2)) * kRadToDeg;
-    if (scored) {
+    if (t >= o.settle_time - 0.5 * o.period) {
       const Mat<double, 3, 3> a_true = mass_matrix(models.plant, kin);
       res.max_tde_energy_norm =
           std::max(res.max_tde_energy_norm, tde_stability_norm<double, 3>(a_true, nominal_inertia, TdeNorm::energy));
@@ -140,10 +148,57 @@ PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const
     if (keep_rows) {
       const auto& q = plant.q();
       const auto& qd = plant.qd();
-      res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), out.torque(0), out.torque(1), out.torque(2),
-                          pose(0), pose(1), dev, pose(2), phi_d, phi_err});
+      res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), tau(0), tau(1), tau(2), pose(0), pose(1), dev,
+                          pose(2), phi_d, phi_err});
     }
-    if (k < steps) plant.step(out.torque);
+  };
+  auto supervision = [&](std::uint64_t, hal::TimeNs now) { task.supervise(now); };
+  auto telemetry = [&](std::uint64_t, hal::TimeNs) {};
+  hal::CyclicExecutive<Clock, 3, decltype(control), decltype(supervision), decltype(telemetry)> loop(
+      clock, kPaperSchedule, trace, control, supervision, telemetry);
+  if (o.realtime) loop.set_report_stream(stdout);  // at the end, and on SIGUSR1
+  loop.run(static_cast<std::uint64_t>(steps) + 1);
+  res.safe_stop = task.stopped();
+  res.loop = loop.counters();
+  res.wakeup_latency = loop.wakeup_latency();
+  res.control_compute = loop.task_compute(0);
+}
+
+template <typename Clock>
+void run_with_clock(Clock& clock, PaperController which, PaperModelError err, const PaperScenarioOptions& o,
+                    const NominalInertia& nominal, bool keep_rows, PaperCaseResult& res) {
+  const PaperCaseModels models = paper_case_models(err, o.relative_error);
+  const Gains gains = make_gains(o);
+  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
+  switch (which) {
+    case PaperController::osftde: {
+      Osftde c({models.controller_inertia, nominal.inverse, o.period, gains, limit});
+      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
+    case PaperController::osf: {
+      Osf c({models.controller_inertia, models.controller_nonlinear, gains, limit});
+      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
+    case PaperController::pseudo_inverse: {
+      Pinv c({models.controller_nonlinear, gains, limit});
+      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
+  }
+}
+}  // namespace
+
+PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const PaperScenarioOptions& o,
+                               const NominalInertia& nominal, bool keep_rows) {
+  PaperCaseResult res;
+  if (o.realtime) {
+    hal::PosixClock clock;
+    run_with_clock(clock, which, err, o, nominal, keep_rows, res);
+  } else {
+    VirtualClock clock;
+    run_with_clock(clock, which, err, o, nominal, keep_rows, res);
   }
   return res;
 }

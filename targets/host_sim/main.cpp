@@ -1,15 +1,23 @@
 // Host simulation image: the firmware's controllers against the in-process
 // plant, running the OSFTDE paper's experiment (Table I, Figs. 2-3).
 //
-//   host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C]
+//   host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] [--realtime]
+//
+// Every case runs through the firmware loop (static schedule, control task,
+// in-process bus over the plant), in simulated time unless --realtime paces
+// it on the wall clock (POSIX clock_nanosleep, SCHED_FIFO and mlockall when
+// permitted); --realtime skips the sweep and prints the loop's timing after
+// each case, and whenever the process receives SIGUSR1.
 //
 // --nominal-identity C replaces the tool's A_bar by C * I (kg m^2) in the
 // OSFTDE rows, to compare with the textbook diagonal choice.
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
+#include "osftde/hal/realtime.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
@@ -43,10 +51,11 @@ int main(int argc, char** argv) {
     else if (a == "--duration") o.duration = std::atof(value());
     else if (a == "--amplitude") o.swing_amplitude_deg = std::atof(value());
     else if (a == "--no-sweep") sweep = false;
+    else if (a == "--realtime") o.realtime = true;
     else if (a == "--nominal-identity") identity_nominal = std::atof(value());
     else {
       std::fprintf(stderr,
-                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C]\n");
+                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] [--realtime]\n");
       return 2;
     }
   }
@@ -70,8 +79,14 @@ int main(int argc, char** argv) {
   describe(exact);
   describe(alternating);
 
+  if (o.realtime) {
+    sweep = false;
+    hal::setup_realtime({}).print(stdout);
+    std::signal(SIGUSR1, [](int) { hal::report_signal().store(true); });  // kill -USR1: timing report now
+  }
   const auto rows = run_paper_table1(o, nominal, /*keep_rows=*/true);
   print_paper_table1(stdout, rows);
+  print_loop_timing(stdout, rows, o.realtime);
   bool ok = write_paper_table1_json((fs::path(out_dir) / "paper_table1.json").string(), rows);
   for (const auto& r : rows) {
     const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) + ".csv";

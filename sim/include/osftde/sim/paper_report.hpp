@@ -21,6 +21,9 @@ std::vector<PaperCaseResult> run_paper_table1(const PaperScenarioOptions& o, con
                                               bool keep_rows);
 
 void print_paper_table1(std::FILE* out, const std::vector<PaperCaseResult>& rows);
+// Loop counters of every run; with realtime pacing also wake-up latency and
+// control-task compute time (cyclictest style).
+void print_loop_timing(std::FILE* out, const std::vector<PaperCaseResult>& rows, bool realtime);
 bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows);
 bool write_case_csv(const std::string& path, const PaperCaseResult& r);
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "osftde/hal/cyclic_executive.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/types.hpp"
 
@@ -32,6 +33,7 @@ struct PaperScenarioOptions {
   double kp_orientation = 100.0, kv_orientation = 20.0;  // task 2 gains
   double relative_error = 0.05;      // the "5%"
   double torque_limit = 200.0;       // [N m] per joint
+  bool realtime = false;             // pace the loop on the wall clock instead of simulated time
 };
 
 // Desired orientation phi_d(t) = phi_0 + Delta s(t), s = ((1 - cos w t) / 2)^2:
@@ -57,6 +59,10 @@ struct PaperCaseResult {
   // of the 2-norm of I - A(q)^-1 A_bar.
   double max_tde_energy_norm = 0.0;
   double max_tde_norm2 = 0.0;
+  bool safe_stop = false;             // the control task latched a safe stop
+  hal::LoopCounters loop{};           // ticks, overruns, skipped ticks
+  hal::LatencyHistogram<> wakeup_latency{};   // meaningful with realtime pacing
+  hal::LatencyHistogram<> control_compute{};  // control task incl. the in-process plant step
   // Time series, one row per control step: t, q0..2, qd0..2, tau0..2,
   // ee_x, ee_y, ee_dev, phi, phi_d, phi_err_deg.
   std::vector<std::vector<double>> rows;

@@ -1,0 +1,67 @@
+// The actuator bus implemented in-process over the plant (as ArduPilot's SITL
+// is one more board): every read() first advances the plant one control period
+// with the command written in the previous cycle (so a command is applied one
+// cycle after it was computed, as a drive latches it at the next sync), then
+// samples what the drives would measure.
+//
+// Fault injection for tests: drop_samples() makes the drives stop answering
+// (read() returns timeout, the plant keeps the last command for that period);
+// set_fault_bits() makes them report a fault.
+#pragma once
+
+#include <cmath>
+
+#include "osftde/hal/actuator_bus.hpp"
+#include "osftde/sim/planar_plant.hpp"
+
+namespace osftde::sim {
+
+template <typename Scalar, int N>
+class InProcessBus {
+ public:
+  explicit InProcessBus(PlanarPlant<Scalar, N>& plant) : plant_(plant) {}
+
+  hal::BusResult read(hal::JointSample<Scalar, N>& out) {
+    if (started_) plant_.step(pending_);
+    started_ = true;
+    ++stats_.reads;
+    out.stamp = static_cast<hal::TimeNs>(std::llround(plant_.time() * 1e9));
+    out.fault_bits = fault_bits_;
+    if (dropping_) {
+      ++stats_.timeouts;
+      out.valid = false;
+      return hal::BusResult::timeout;
+    }
+    out.joints = plant_.measure();
+    out.valid = true;
+    return fault_bits_ ? hal::BusResult::fault : hal::BusResult::ok;
+  }
+
+  hal::BusResult write(const Vec<Scalar, N>& torque) {
+    ++stats_.writes;
+    if (!torque.allFinite()) {
+      ++stats_.rejected_commands;
+      pending_.setZero();
+      return hal::BusResult::rejected;
+    }
+    pending_ = torque;
+    return hal::BusResult::ok;
+  }
+
+  const hal::BusStats& stats() const { return stats_; }
+  // The torque the plant will hold over the coming period.
+  const Vec<Scalar, N>& pending_torque() const { return pending_; }
+
+  void drop_samples(bool on) { dropping_ = on; }
+  void set_fault_bits(std::uint32_t bits) { fault_bits_ = bits; }
+
+ private:
+  PlanarPlant<Scalar, N>& plant_;
+  Vec<Scalar, N> pending_ = Vec<Scalar, N>::Zero();
+  hal::BusStats stats_{};
+  bool started_ = false;
+  bool dropping_ = false;
+  std::uint32_t fault_bits_ = 0;
+};
+
+}  // namespace osftde::sim

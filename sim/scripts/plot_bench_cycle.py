@@ -1,0 +1,76 @@
+#!/usr/bin/python3
+"""Cost of one control step versus DOF, k = 2 tasks (cf. the OSFTDE paper's Fig. 4).
+
+Reads RESULTS_DIR/bench_cycle.json (written by targets/bench_cycle) and writes
+RESULTS_DIR/bench_cycle_fig4.png:
+  left:  measured time per step (median, bar from median to p99) for OSF and OSFTDE
+  right: FLOPs per step counted on the counting scalar, beside the paper's Table II
+         (evaluated with m = mean task dimension, 1.5 for k = 2)
+
+Run with Debian's interpreter (/usr/bin/python3), which sees python3-matplotlib.
+usage: plot_bench_cycle.py [RESULTS_DIR] [K]
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+COLORS = {"osf": "tab:blue", "osftde": "tab:red", "pseudo_inverse": "tab:gray"}
+LABELS = {"osf": "OSF", "osftde": "OSFTDE", "pseudo_inverse": "pseudo-inverse"}
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else "results"
+    k = int(sys.argv[2]) if len(sys.argv) > 2 else 2
+    with open(os.path.join(out, "bench_cycle.json")) as f:
+        report = json.load(f)
+    rows = [r for r in report["rows"] if r["k"] == k]
+    if not rows:
+        sys.exit(f"plot_bench_cycle: no k={k} rows in {out}/bench_cycle.json")
+
+    fig, (ax_t, ax_f) = plt.subplots(1, 2, figsize=(12, 4.8))
+    for c in ("osf", "osftde"):
+        rs = sorted((r for r in rows if r["controller"] == c), key=lambda r: r["n"])
+        if not rs:
+            continue
+        n = [r["n"] for r in rs]
+        med = [r["median_ns"] / 1e3 for r in rs]
+        p99 = [r["p99_ns"] / 1e3 for r in rs]
+        ax_t.plot(n, med, "o-", color=COLORS[c], label=f"{LABELS[c]} median")
+        ax_t.vlines(n, med, p99, color=COLORS[c], lw=1, alpha=0.6)
+        ax_t.plot(n, p99, "_", color=COLORS[c], ms=10, alpha=0.6,
+                  label=f"{LABELS[c]} p99")
+        ax_f.plot(n, [r["flops"] for r in rs], "o-", color=COLORS[c], label=f"{LABELS[c]} counted")
+        if rs[0]["flops_table2"] is not None:
+            ax_f.plot(n, [r["flops_table2"] for r in rs], "s--", color=COLORS[c], mfc="none",
+                      label=f"{LABELS[c]} Table II (m = {rs[0]['m_table2']:g})")
+
+    dims = rows[0]["task_dims"]
+    ax_t.set_title(f"measured time of one step(), k = {k} (tasks m = {dims})", fontsize=10)
+    ax_t.set_xlabel("DOF n")
+    ax_t.set_ylabel("time per step [us]")
+    ax_t.set_ylim(bottom=0)
+    ax_t.grid(True, lw=0.3)
+    ax_t.legend(fontsize=8)
+    ax_f.set_title(f"FLOPs (+ - * /) of one step(), k = {k}", fontsize=10)
+    ax_f.set_xlabel("DOF n")
+    ax_f.set_ylabel("FLOPs per step")
+    ax_f.set_ylim(bottom=0)
+    ax_f.grid(True, lw=0.3)
+    ax_f.legend(fontsize=8)
+    for ax in (ax_t, ax_f):
+        ax.set_xticks(sorted({r["n"] for r in rows}))
+    fig.suptitle(f"Cost of the control torque vs DOF (cf. paper Fig. 4); {report['cpu']}, "
+                 f"{report['compiler']} {report['flags'].split(' -W')[0]}", fontsize=9)
+    fig.tight_layout()
+    path = os.path.join(out, "bench_cycle_fig4.png" if k == 2 else f"bench_cycle_fig4_k{k}.png")
+    fig.savefig(path, dpi=130)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

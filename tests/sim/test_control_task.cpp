@@ -1,0 +1,164 @@
+// The control task over the in-process bus: one-cycle-late application of
+// commands, and the defined reaction to a drive that stops answering, a drive
+// fault, a NaN sensor value, a rejected command and a stalled loop.
+#include <cmath>
+#include <limits>
+
+#include <Eigen/LU>
+
+#include "alloc_counter.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/hal/control_task.hpp"
+#include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/virtual_clock.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+using hal::kNsPerMs;
+
+namespace {
+using Arm = PlanarChain<double, 3>;
+using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Bus = sim::InProcessBus<double, 3>;
+using Plant = sim::PlanarPlant<double, 3>;
+const Vec<double, 3> kQ0(0.5, 1.0, 0.5);
+
+struct Rig {
+  Arm arm = paper_3dof_arm<double>();
+  Plant plant{make_plant_config(arm)};
+  Bus bus{plant};
+  Osftde controller{make_controller_config(arm)};
+  hal::RingTrace<64> trace;
+  hal::ControlTask<Bus, Osftde> task{bus, controller, trace, {}};
+  Osftde::References refs;
+
+  Rig() {
+    plant.reset(kQ0);
+    PlanarKinematics<double, 3> k;
+    forward_kinematics(arm, kQ0, k);
+    std::get<0>(refs).position = end_effector_pose(k).head<2>();
+    std::get<1>(refs).position(0) = end_effector_pose(k)(2);
+  }
+  static Plant::Config make_plant_config(const Arm& a) {
+    Plant::Config c;
+    c.model = a;
+    return c;
+  }
+  static Osftde::Config make_controller_config(const Arm& a) {
+    PlanarKinematics<double, 3> k;
+    forward_kinematics(a, kQ0, k);
+    Osftde::Config c{a, mass_matrix(a, k).inverse(), 1e-3, {}, Vec<double, 3>::Constant(100.0)};
+    std::get<0>(c.gains).kp.setConstant(100.0);
+    std::get<0>(c.gains).kv.setConstant(20.0);
+    std::get<1>(c.gains).kp.setConstant(100.0);
+    std::get<1>(c.gains).kv.setConstant(20.0);
+    return c;
+  }
+  const Vec<double, 3>& cycle(hal::TimeNs now) {
+    return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return refs; });
+  }
+};
+}  // namespace
+
+TEST_GROUP(ControlTask){};
+
+TEST(ControlTask, BusAppliesACommandDuringTheFollowingPeriod) {
+  Arm arm = paper_3dof_arm<double>();
+  Plant::Config pc;
+  pc.model = arm;
+  Plant plant(pc);
+  plant.reset(kQ0);
+  Plant reference(pc);
+  reference.reset(kQ0);
+  Bus bus(plant);
+  hal::JointSample<double, 3> s;
+  CHECK(bus.read(s) == hal::BusResult::ok);  // t = 0, no step yet
+  DOUBLES_EQUAL(0.0, plant.time(), 0.0);
+  const Vec<double, 3> tau(3.0, -1.0, 0.5);
+  CHECK(bus.write(tau) == hal::BusResult::ok);
+  CHECK(bus.read(s) == hal::BusResult::ok);  // the plant has now held tau over [0, L)
+  reference.step(tau);
+  CHECK((s.joints.q - reference.q()).norm() == 0.0);
+  CHECK((s.joints.qd - reference.qd()).norm() == 0.0);
+  CHECK_EQUAL(1000000, s.stamp);
+}
+
+TEST(ControlTask, BusRejectsNonFiniteCommandAndAppliesZero) {
+  Plant::Config pc;
+  pc.model = paper_3dof_arm<double>();
+  Plant plant(pc);
+  plant.reset(kQ0);
+  Bus bus(plant);
+  Vec<double, 3> tau(1.0, std::numeric_limits<double>::quiet_NaN(), 0.0);
+  CHECK(bus.write(tau) == hal::BusResult::rejected);
+  CHECK(bus.pending_torque().isZero(0.0));
+  CHECK_EQUAL(1u, bus.stats().rejected_commands);
+}
+
+TEST(ControlTask, DriveThatStopsAnsweringLeadsToSafeStop) {
+  Rig rig;
+  for (int i = 0; i < 20; ++i) rig.cycle(i * kNsPerMs);
+  CHECK(!rig.task.stopped());
+  CHECK(!rig.task.command().isZero(0.0));  // holding against gravity
+  rig.bus.drop_samples(true);
+  for (int i = 20; i < 23; ++i) {
+    CHECK(rig.cycle(i * kNsPerMs).isZero(0.0));  // no sample: no torque this cycle
+    CHECK(!rig.task.stopped());                  // up to 3 misses are tolerated
+  }
+  rig.cycle(23 * kNsPerMs);
+  CHECK(rig.task.stopped());
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::missed_samples);
+  rig.bus.drop_samples(false);
+  CHECK(rig.cycle(24 * kNsPerMs).isZero(0.0));  // latched until reset
+  rig.task.reset();
+  rig.cycle(25 * kNsPerMs);
+  CHECK(!rig.task.stopped());
+  CHECK(!rig.task.command().isZero(0.0));
+}
+
+TEST(ControlTask, DriveFaultLeadsToSafeStop) {
+  Rig rig;
+  rig.cycle(0);
+  rig.bus.set_fault_bits(0x4);
+  CHECK(rig.cycle(kNsPerMs).isZero(0.0));
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::drive_fault);
+}
+
+TEST(ControlTask, NanFromASensorLeadsToSafeStop) {
+  Rig rig;
+  rig.cycle(0);
+  // A sensor glitch: the plant state itself reads NaN.
+  rig.plant.reset(Vec<double, 3>(0.5, std::numeric_limits<double>::quiet_NaN(), 0.5));
+  CHECK(rig.cycle(kNsPerMs).isZero(0.0));
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::controller_fault);
+  CHECK(rig.task.last_status() == StepStatus::fault_invalid_measurement);
+}
+
+TEST(ControlTask, StalledControlTaskTripsTheWatchdog) {
+  Rig rig;
+  rig.cycle(0);
+  rig.task.supervise(4 * kNsPerMs);
+  CHECK(!rig.task.stopped());
+  rig.task.supervise(6 * kNsPerMs);  // 5 ms without a control cycle
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::watchdog);
+  CHECK(rig.bus.pending_torque().isZero(0.0));
+}
+
+TEST(ControlTask, WholeLoopDoesNotAllocate) {
+  // Loop + control task + controller + in-process bus + plant, 200 ticks.
+  Rig rig;
+  sim::VirtualClock clock;
+  constexpr hal::StaticSchedule<2> schedule{kNsPerMs, 10, {{{"control", 1, 800'000}, {"supervision", 10, 100'000}}}};
+  static_assert(schedule.valid(), "schedule fits");
+  auto control = [&](std::uint64_t, hal::TimeNs now) { rig.cycle(now); };
+  auto supervise = [&](std::uint64_t, hal::TimeNs now) { rig.task.supervise(now); };
+  hal::CyclicExecutive<sim::VirtualClock, 2, decltype(control), decltype(supervise)> loop(clock, schedule, rig.trace,
+                                                                                           control, supervise);
+  test::CountAllocations count;
+  loop.run(200);
+  CHECK_EQUAL(0u, count.count());
+  CHECK(!rig.task.stopped());
+  CHECK_EQUAL(200u, rig.bus.stats().reads);
+}
