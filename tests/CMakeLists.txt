@@ -37,6 +37,7 @@ osftde_add_test_suite(test_kinematics LABEL unit SOURCES unit/test_kinematics.cp
 osftde_add_test_suite(test_dynamics LABEL unit SOURCES unit/test_dynamics.cpp)
 osftde_add_test_suite(test_hierarchy LABEL unit SOURCES unit/test_hierarchy.cpp)
 osftde_add_test_suite(test_reference LABEL unit SOURCES unit/test_reference.cpp)
+osftde_add_test_suite(test_spatial LABEL unit SOURCES unit/test_spatial.cpp)
 osftde_add_test_suite(test_controllers LABEL unit SOURCES unit/test_controllers.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_no_allocation LABEL unit SOURCES unit/test_no_allocation.cpp)
 osftde_add_test_suite(test_nominal_inertia LABEL unit SOURCES unit/test_nominal_inertia.cpp LIBS osftde::generated)

@@ -4,7 +4,9 @@
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
+#include "osftde/models/panda.hpp"
 #include "osftde/nominal_inertia.hpp"
+#include "osftde/spatial_chain.hpp"
 
 namespace osftde {
 
@@ -23,5 +25,16 @@ template class OsftdeController<PlanarChain<float, 12>, EndEffectorPositionTask,
 template Vec<double, 3> inverse_dynamics(const PlanarChain<double, 3>&, const PlanarKinematics<double, 3>&,
                                          const Vec<double, 3>&, const Vec<double, 3>&, double);
 template Mat<float, 12, 12> mass_matrix(const PlanarChain<float, 12>&, const PlanarKinematics<float, 12>&);
+
+template void forward_kinematics(const SpatialChain<double, 7>&, const Vec<double, 7>&, SpatialKinematics<double, 7>&);
+template Mat<double, 6, 7> tool_jacobian(const SpatialChain<double, 7>&, const SpatialKinematics<double, 7>&);
+template Vec<double, 6> tool_jdot_qdot(const SpatialChain<double, 7>&, const SpatialKinematics<double, 7>&,
+                                       const Vec<double, 7>&);
+template Vec<double, 7> inverse_dynamics(const SpatialChain<double, 7>&, const SpatialKinematics<double, 7>&,
+                                         const Vec<double, 7>&, const Vec<double, 7>&, double);
+template Mat<float, 12, 12> mass_matrix(const SpatialChain<float, 12>&, const SpatialKinematics<float, 12>&);
+template Vec<float, 12> inverse_dynamics(const SpatialChain<float, 12>&, const SpatialKinematics<float, 12>&,
+                                         const Vec<float, 12>&, const Vec<float, 12>&, float);
+template SpatialChain<float, 7> models::panda<float>();
 
 }  // namespace osftde

@@ -1,0 +1,159 @@
+// Spatial chains: the planar special case against the planar model, and the
+// Panda (and a chain with prismatic joints) against finite differences and
+// against each other (CRBA vs RNEA, power balance).
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include "osftde/models/panda.hpp"
+#include "osftde/planar_chain.hpp"
+#include "osftde/spatial_chain.hpp"
+#include "test_util.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+using osftde::test::max_abs_diff;
+using osftde::test::random_vec;
+
+namespace {
+template <int N>
+SpatialChain<double, N> spatial_from_planar(const PlanarChain<double, N>& p) {
+  SpatialChain<double, N> s;
+  for (int i = 0; i < N; ++i) {
+    s.type[i] = JointType::revolute;
+    s.tree_rotation[i].setIdentity();
+    s.tree_translation[i] = Vec3<double>(i == 0 ? 0.0 : p.length[i - 1], 0, 0);
+    s.axis[i] = Vec3<double>::UnitZ();
+    s.mass[i] = p.mass[i];
+    s.com[i] = Vec3<double>(p.com[i], 0, 0);
+    s.inertia[i] = Vec3<double>(0.3 * p.inertia[i], 0.7 * p.inertia[i], p.inertia[i]).asDiagonal();
+  }
+  s.tool_translation = Vec3<double>(p.length[N - 1], 0, 0);
+  s.gravity = Vec3<double>(0, -p.gravity, 0);
+  return s;
+}
+
+// A 5-joint chain mixing revolute and prismatic joints with skewed axes.
+SpatialChain<double, 5> mixed_chain() {
+  SpatialChain<double, 5> m;
+  const JointType types[5] = {JointType::revolute, JointType::prismatic, JointType::revolute, JointType::prismatic,
+                              JointType::revolute};
+  std::mt19937 rng(71);
+  for (int i = 0; i < 5; ++i) {
+    m.type[i] = types[i];
+    m.tree_rotation[i] = Eigen::AngleAxisd(0.3 * (i + 1), Vec3<double>(1, 0.5 * i, 0.2).normalized()).toRotationMatrix();
+    m.tree_translation[i] = random_vec<3>(rng, -0.2, 0.3);
+    m.axis[i] = random_vec<3>(rng, -1, 1).normalized();
+    m.mass[i] = 0.5 + i;
+    m.com[i] = random_vec<3>(rng, -0.1, 0.1);
+    const Mat3<double> b = Mat3<double>::Random();
+    m.inertia[i] = 0.01 * (b * b.transpose() + Mat3<double>::Identity());
+  }
+  m.tool_translation = Vec3<double>(0.05, 0.02, 0.1);
+  return m;
+}
+
+template <int N>
+void check_jacobian_and_jdot(const SpatialChain<double, N>& m, unsigned seed) {
+  std::mt19937 rng(seed);
+  const double h = 1e-6;
+  auto kin = [&](const Vec<double, N>& q) {
+    SpatialKinematics<double, N> k;
+    forward_kinematics(m, q, k);
+    return k;
+  };
+  for (int trial = 0; trial < 10; ++trial) {
+    const Vec<double, N> q = random_vec<N>(rng, -2.0, 2.0);
+    const Vec<double, N> qd = random_vec<N>(rng, -1.5, 1.5);
+    const auto k = kin(q);
+    const Mat<double, 6, N> j = tool_jacobian(m, k);
+    Mat<double, 6, N> fd;
+    for (int c = 0; c < N; ++c) {
+      const Vec<double, N> dq = h * Vec<double, N>::Unit(c);
+      const auto kp = kin(Vec<double, N>(q + dq)), km = kin(Vec<double, N>(q - dq));
+      fd.template block<3, 1>(0, c) = (kp.tool_position - km.tool_position) / (2 * h);
+      const Eigen::AngleAxisd d(kp.tool_rotation * km.tool_rotation.transpose());
+      fd.template block<3, 1>(3, c) = d.angle() * d.axis() / (2 * h);
+    }
+    CHECK(max_abs_diff(j, fd) < 1e-7);
+    const Vec<double, 6> jdqd_fd =
+        (tool_jacobian(m, kin(Vec<double, N>(q + h * qd))) - tool_jacobian(m, kin(Vec<double, N>(q - h * qd)))) /
+        (2 * h) * qd;
+    CHECK(max_abs_diff(tool_jdot_qdot(m, k, qd), jdqd_fd) < 1e-6);
+  }
+}
+
+template <int N>
+void check_dynamics(const SpatialChain<double, N>& m, unsigned seed) {
+  std::mt19937 rng(seed);
+  const double h = 1e-6;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Vec<double, N> q = random_vec<N>(rng, -2.0, 2.0);
+    const Vec<double, N> qd = random_vec<N>(rng, -2.0, 2.0);
+    const Vec<double, N> qdd = random_vec<N>(rng, -5.0, 5.0);
+    SpatialKinematics<double, N> k;
+    forward_kinematics(m, q, k);
+    const Mat<double, N, N> a = mass_matrix(m, k);
+    for (int j = 0; j < N; ++j)
+      CHECK(max_abs_diff(a.col(j), inverse_dynamics(m, k, Vec<double, N>::Zero().eval(),
+                                                    Vec<double, N>::Unit(j).eval(), 0.0)) < 1e-12);
+    const Vec<double, N> lhs = a * qdd + nonlinear_effects(m, k, qd);
+    CHECK(max_abs_diff(lhs, inverse_dynamics(m, k, qd, qdd)) < 1e-10 * (1 + lhs.norm()));
+    Eigen::SelfAdjointEigenSolver<Mat<double, N, N>> eig(a);
+    CHECK(eig.eigenvalues().minCoeff() > 0.0);
+    // Power balance: d/dt (T + V) = q-dot^T tau along q(t) = q + t qd + t^2/2 qdd.
+    auto energy = [&](double t) {
+      SpatialKinematics<double, N> kt;
+      forward_kinematics(m, Vec<double, N>(q + t * qd + 0.5 * t * t * qdd), kt);
+      return mechanical_energy(m, kt, Vec<double, N>(qd + t * qdd));
+    };
+    const double power = qd.dot(inverse_dynamics(m, k, qd, qdd));
+    DOUBLES_EQUAL(power, (energy(h) - energy(-h)) / (2 * h), 1e-6 * (1 + std::abs(power)));
+  }
+}
+}  // namespace
+
+TEST_GROUP(Spatial){};
+
+TEST(Spatial, PlanarSpecialCaseMatchesPlanarModel) {
+  PlanarChain<double, 4> p = uniform_rod_chain<double, 4>(0.4, 1.0);
+  p.mass[1] = 2.0;
+  p.com[2] = 0.1;
+  const SpatialChain<double, 4> s = spatial_from_planar(p);
+  std::mt19937 rng(72);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Vec<double, 4> q = random_vec<4>(rng, -M_PI, M_PI);
+    const Vec<double, 4> qd = random_vec<4>(rng, -2, 2);
+    PlanarKinematics<double, 4> kp;
+    forward_kinematics(p, q, kp);
+    SpatialKinematics<double, 4> ks;
+    forward_kinematics(s, q, ks);
+    CHECK(max_abs_diff(ks.tool_position.head<2>(), kp.joint_position[4]) < 1e-14);
+    CHECK(max_abs_diff(mass_matrix(s, ks), mass_matrix(p, kp)) < 1e-12);
+    CHECK(max_abs_diff(nonlinear_effects(s, ks, qd), nonlinear_effects(p, kp, qd)) < 1e-12);
+    const Mat<double, 6, 4> js = tool_jacobian(s, ks);
+    const Mat<double, 3, 4> jp = end_effector_jacobian(kp);
+    CHECK(max_abs_diff(js.topRows<2>(), jp.topRows<2>()) < 1e-14);
+    CHECK(max_abs_diff(js.row(5), jp.row(2)) < 1e-14);
+  }
+}
+
+TEST(Spatial, PandaJacobianAndJdotMatchFiniteDifferences) { check_jacobian_and_jdot(models::panda<double>(), 73); }
+
+TEST(Spatial, PandaDynamicsAreConsistent) { check_dynamics(models::panda<double>(), 74); }
+
+TEST(Spatial, MixedPrismaticChainJacobianAndJdot) { check_jacobian_and_jdot(mixed_chain(), 75); }
+
+TEST(Spatial, MixedPrismaticChainDynamicsAreConsistent) { check_dynamics(mixed_chain(), 76); }
+
+TEST(Spatial, PandaAtZeroPostureMatchesPublishedGeometry) {
+  // q = 0: flange at x = 0.088, z = 0.333 + 0.316 + 0.384 - 0.107 = 0.926 (the
+  // last frame points down), the usual Panda home geometry.
+  SpatialKinematics<double, 7> k;
+  forward_kinematics(models::panda<double>(), Vec<double, 7>::Zero().eval(), k);
+  DOUBLES_EQUAL(0.088, k.tool_position.x(), 1e-12);
+  DOUBLES_EQUAL(0.0, k.tool_position.y(), 1e-12);
+  DOUBLES_EQUAL(0.926, k.tool_position.z(), 1e-12);
+}
