@@ -26,6 +26,12 @@ template Vec<double, 3> inverse_dynamics(const PlanarChain<double, 3>&, const Pl
                                          const Vec<double, 3>&, const Vec<double, 3>&, double);
 template Mat<float, 12, 12> mass_matrix(const PlanarChain<float, 12>&, const PlanarKinematics<float, 12>&);
 
+template class OsftdeController<SpatialChain<double, 7>, ToolPositionTask, ToolOrientationTask, JointPostureTask<7>>;
+template class OsfController<SpatialChain<double, 7>, ToolPositionTask, ToolOrientationTask, JointPostureTask<7>>;
+template class PseudoInverseController<SpatialChain<double, 7>, ToolPositionTask, ToolOrientationTask,
+                                       JointPostureTask<7>>;
+template class OsftdeController<SpatialChain<float, 7>, ToolPositionTask, ToolOrientationTask, JointPostureTask<7>>;
+
 template void forward_kinematics(const SpatialChain<double, 7>&, const Vec<double, 7>&, SpatialKinematics<double, 7>&);
 template Mat<double, 6, 7> tool_jacobian(const SpatialChain<double, 7>&, const SpatialKinematics<double, 7>&);
 template Vec<double, 6> tool_jdot_qdot(const SpatialChain<double, 7>&, const SpatialKinematics<double, 7>&,

@@ -157,3 +157,55 @@ TEST(Spatial, PandaAtZeroPostureMatchesPublishedGeometry) {
   DOUBLES_EQUAL(0.0, k.tool_position.y(), 1e-12);
   DOUBLES_EQUAL(0.926, k.tool_position.z(), 1e-12);
 }
+
+#include "osftde/controllers/osf.hpp"
+#include "osftde/controllers/osftde.hpp"
+
+TEST(Spatial, OsfOnPandaRealisesPositionOrientationAndPostureAccelerations) {
+  // Three levels on the Panda (3 + 3 rows, then the posture in what is left):
+  // with the exact model the two operational tasks reach x-ddot = x** exactly,
+  // checked through A^-1 (Gamma - b - g) and the kinematics.
+  using Panda = SpatialChain<double, 7>;
+  using Osf = OsfController<Panda, ToolPositionTask, ToolOrientationTask, JointPostureTask<7>>;
+  const Panda m = models::panda<double>();
+  Osf::Config c{m, m, {}, Vec<double, 7>::Constant(1e6)};
+  std::apply([](auto&... g) { ((g.kp.setConstant(50.0), g.kv.setConstant(10.0)), ...); }, c.gains);
+  Osf osf(c);
+  std::mt19937 rng(77);
+  for (int trial = 0; trial < 10; ++trial) {
+    JointMeasurement<double, 7> meas;
+    meas.q = random_vec<7>(rng, -1.0, 1.0);
+    meas.qd = random_vec<7>(rng, -0.5, 0.5);
+    Osf::References refs;
+    std::get<0>(refs).position = random_vec<3>(rng, -0.5, 0.5);
+    std::get<0>(refs).acceleration = random_vec<3>(rng, -1, 1);
+    std::get<1>(refs).position = random_vec<3>(rng, -1, 1);
+    std::get<1>(refs).velocity = random_vec<3>(rng, -1, 1);
+    const auto out = osf.step(meas, refs);
+    CHECK(!is_fault(out.status));
+    SpatialTaskContext<double, 7> ctx;
+    update_task_context(m, meas.q, meas.qd, true, ctx);
+    const Vec<double, 7> qdd =
+        mass_matrix(m, ctx.kin).llt().solve(out.torque - nonlinear_effects(m, ctx.kin, meas.qd));
+    const Vec<double, 6> xdd = ctx.jacobian * qdd + ctx.jdot_qdot;
+    const auto& g0 = std::get<0>(c.gains);
+    const Vec<double, 3> x_star_pos = std::get<0>(refs).acceleration +
+                                      g0.kv.cwiseProduct(-ctx.jacobian.topRows<3>() * meas.qd) +
+                                      g0.kp.cwiseProduct(std::get<0>(refs).position - ctx.kin.tool_position);
+    CHECK(max_abs_diff(xdd.head<3>(), x_star_pos) < 1e-8 * (1 + x_star_pos.norm()));
+    const auto& g1 = std::get<1>(c.gains);
+    const Vec<double, 3> e_ori = ToolOrientationTask::error(std::get<1>(refs).position,
+                                                            ToolOrientationTask::value(ctx));
+    const Vec<double, 3> x_star_ori = g1.kv.cwiseProduct(std::get<1>(refs).velocity - ctx.jacobian.bottomRows<3>() * meas.qd) +
+                                      g1.kp.cwiseProduct(e_ori);
+    CHECK(max_abs_diff(xdd.tail<3>(), x_star_ori) < 1e-8 * (1 + x_star_ori.norm()));
+  }
+}
+
+TEST(Spatial, OrientationErrorIsTheRotationBetweenFrames) {
+  const Vec3<double> a(0.3, -0.2, 0.5), d(-0.1, 0.4, 0.2);
+  const Vec3<double> e = ToolOrientationTask::error(d, a);
+  // exp(e) R_a = R_d.
+  CHECK(max_abs_diff(rotation_from_vector(e) * rotation_from_vector(a), rotation_from_vector(d)) < 1e-12);
+  CHECK(max_abs_diff(ToolOrientationTask::error(a, a), Vec3<double>::Zero()) < 1e-12);
+}

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "osftde/planar_tasks.hpp"
+#include "osftde/spatial_tasks.hpp"
 #include "osftde/reference.hpp"
 #include "osftde/types.hpp"
 
@@ -18,6 +19,11 @@ struct model_traits;
 template <typename Scalar, int N>
 struct model_traits<PlanarChain<Scalar, N>> {
   using Context = PlanarTaskContext<Scalar, N>;
+};
+
+template <typename Scalar, int N>
+struct model_traits<SpatialChain<Scalar, N>> {
+  using Context = SpatialTaskContext<Scalar, N>;
 };
 
 // Joint state as a drive measures it: positions and velocities, sampled.

@@ -68,6 +68,12 @@ struct PlanarKinematics {
   std::array<Vec2<Scalar>, N + 1> joint_position;  // joint_position[N] is the tip
   std::array<Vec2<Scalar>, N> direction;           // unit vector along link i
   std::array<Scalar, N> absolute_angle;            // theta_i = q_0 + ... + q_i
+
+  PlanarKinematics() {  // defined contents from the start (copies are then well-defined)
+    for (auto& p : joint_position) p.setZero();
+    for (auto& d : direction) d.setZero();
+    absolute_angle.fill(Scalar(0));
+  }
 };
 
 namespace detail {

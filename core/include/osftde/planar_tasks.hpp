@@ -4,18 +4,21 @@
 
 #include <cmath>
 
+#include "osftde/joint_tasks.hpp"
 #include "osftde/planar_chain.hpp"
 
 namespace osftde {
 
 // Everything the tasks of one control step read, computed once per step.
-template <typename Scalar, int N>
+template <typename Scalar_, int N>
 struct PlanarTaskContext {
+  using Scalar = Scalar_;
+  static constexpr int dof = N;
   PlanarKinematics<Scalar, N> kin;
-  Vec<Scalar, N> q;
-  Vec<Scalar, 3> pose;             // end-effector (x, y, phi)
-  Mat<Scalar, 3, N> jacobian;      // of the pose
-  Vec<Scalar, 3> jdot_qdot;        // of the pose; only when requested
+  Vec<Scalar, N> q = Vec<Scalar, N>::Zero();
+  Vec<Scalar, 3> pose = Vec<Scalar, 3>::Zero();               // end-effector (x, y, phi)
+  Mat<Scalar, 3, N> jacobian = Mat<Scalar, 3, N>::Zero();     // of the pose
+  Vec<Scalar, 3> jdot_qdot = Vec<Scalar, 3>::Zero();          // of the pose; only when requested
 };
 
 template <typename Scalar, int N>
@@ -69,39 +72,6 @@ struct EndEffectorOrientationTask {
   static Vec<Scalar, 1> error(const Vec<Scalar, 1>& desired, const Vec<Scalar, 1>& actual) {
     return Vec<Scalar, 1>(wrap_angle(desired(0) - actual(0)));
   }
-};
-
-// Joint posture q (all N joints), usually the lowest priority.
-template <int N>
-struct JointPostureTask {
-  static constexpr int dim = N;
-  template <typename Scalar>
-  static Vec<Scalar, N> value(const PlanarTaskContext<Scalar, N>& c) { return c.q; }
-  template <typename Scalar>
-  static Mat<Scalar, N, N> jacobian(const PlanarTaskContext<Scalar, N>&) { return Mat<Scalar, N, N>::Identity(); }
-  template <typename Scalar>
-  static Vec<Scalar, N> jdot_qdot(const PlanarTaskContext<Scalar, N>&) { return Vec<Scalar, N>::Zero(); }
-  template <typename Scalar>
-  static Vec<Scalar, N> error(const Vec<Scalar, N>& desired, const Vec<Scalar, N>& actual) { return desired - actual; }
-};
-
-// Single joint angle q_j (for tests with many one-dimensional tasks).
-template <int J>
-struct JointAngleTask {
-  static constexpr int dim = 1;
-  template <typename Scalar, int N>
-  static Vec<Scalar, 1> value(const PlanarTaskContext<Scalar, N>& c) { return Vec<Scalar, 1>(c.q(J)); }
-  template <typename Scalar, int N>
-  static Mat<Scalar, 1, N> jacobian(const PlanarTaskContext<Scalar, N>&) {
-    static_assert(J < N, "joint index out of range");
-    Mat<Scalar, 1, N> j = Mat<Scalar, 1, N>::Zero();
-    j(0, J) = Scalar(1);
-    return j;
-  }
-  template <typename Scalar, int N>
-  static Vec<Scalar, 1> jdot_qdot(const PlanarTaskContext<Scalar, N>&) { return Vec<Scalar, 1>::Zero(); }
-  template <typename Scalar>
-  static Vec<Scalar, 1> error(const Vec<Scalar, 1>& desired, const Vec<Scalar, 1>& actual) { return desired - actual; }
 };
 
 }  // namespace osftde

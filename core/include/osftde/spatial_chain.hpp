@@ -53,8 +53,14 @@ struct SpatialKinematics {
   std::array<Mat3<Scalar>, N> rotation;    // R_i of link i in the world
   std::array<Vec3<Scalar>, N> origin;      // o_i, joint i's origin in the world
   std::array<Vec3<Scalar>, N> joint_axis;  // z_i, joint i's axis in the world
-  Mat3<Scalar> tool_rotation;
-  Vec3<Scalar> tool_position;
+  Mat3<Scalar> tool_rotation = Mat3<Scalar>::Identity();
+  Vec3<Scalar> tool_position = Vec3<Scalar>::Zero();
+
+  SpatialKinematics() {  // defined contents from the start (copies are then well-defined)
+    for (auto& r : rotation) r.setIdentity();
+    for (auto& o : origin) o.setZero();
+    for (auto& z : joint_axis) z.setZero();
+  }
 };
 
 template <typename Scalar, int N>

@@ -19,11 +19,11 @@ namespace osftde {
 template <typename Scalar, int N, int M>
 struct TaskLevel {
   static constexpr int dim = M;
-  Mat<Scalar, M, N> jacobian;                   // J_i = dx_i/dq
-  Mat<Scalar, N, N> null_space_projector;       // N_prev(i), eq. (8); identity for i = 1
-  Mat<Scalar, M, N> task_consistent_jacobian;   // J_i|prev(i) = J_i N_prev(i)
-  Mat<Scalar, M, M> task_inertia;               // Lambda_i|prev(i), eq. (12)
-  Mat<Scalar, N, M> dynamically_consistent_inverse;  // J_i|prev(i)^{A+}, eq. (14)
+  Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();                  // J_i = dx_i/dq
+  Mat<Scalar, N, N> null_space_projector = Mat<Scalar, N, N>::Identity();  // N_prev(i), eq. (8)
+  Mat<Scalar, M, N> task_consistent_jacobian = Mat<Scalar, M, N>::Zero();  // J_i|prev(i) = J_i N_prev(i)
+  Mat<Scalar, M, M> task_inertia = Mat<Scalar, M, M>::Zero();              // Lambda_i|prev(i), eq. (12)
+  Mat<Scalar, N, M> dynamically_consistent_inverse = Mat<Scalar, N, M>::Zero();  // J_i|prev(i)^{A+}, eq. (14)
   int dropped_directions = 0;                   // rank lost in Lambda's inverse (singular task)
 };
 
