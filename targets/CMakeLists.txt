@@ -34,6 +34,6 @@ target_compile_options(host_sim PRIVATE ${OSFTDE_WARNINGS})
 # Cycle-time benchmark per DOF: a release-build target of its own, not a test
 # (the debug/sanitizer preset leaves it out; see README).
 option(OSFTDE_BUILD_BENCH "Build the cycle-time benchmark" ON)
-if(OSFTDE_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_cycle/CMakeLists.txt)
+if(OSFTDE_BUILD_BENCH)
   add_subdirectory(bench_cycle)
 endif()

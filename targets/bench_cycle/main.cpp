@@ -1,0 +1,24 @@
+// bench_cycle: cost of one control step() of OSFTDE, OSF and the pseudo-inverse
+// controller on planar chains of n = 2..12 joints with k = 1..3 tasks: time
+// per step (median, p99, max), FLOPs counted exactly on a counting scalar,
+// beside the OSFTDE paper's Table II. Wiring only; see harness.hpp and
+// chain_case.hpp.
+#include "harness.hpp"
+
+int main(int argc, char** argv) {
+  bench::Options options;
+  if (const int rc = bench::parse_options(argc, argv, options)) return rc == 2 ? 0 : rc;
+  bench::CaseList cases;
+  bench::add_chain_cases<2>(cases);
+  bench::add_chain_cases<3>(cases);
+  bench::add_chain_cases<4>(cases);
+  bench::add_chain_cases<5>(cases);
+  bench::add_chain_cases<6>(cases);
+  bench::add_chain_cases<7>(cases);
+  bench::add_chain_cases<8>(cases);
+  bench::add_chain_cases<9>(cases);
+  bench::add_chain_cases<10>(cases);
+  bench::add_chain_cases<11>(cases);
+  bench::add_chain_cases<12>(cases);
+  return options.callgrind ? bench::run_callgrind(options, cases) : bench::run_benchmark(options, cases);
+}
