@@ -65,6 +65,24 @@ struct StepOutput {
   StepStatus status = StepStatus::ok;
 };
 
+// Joint-posture behaviour in the null space left by all tasks (no task inertia
+// of its own, nothing to invert): a PD toward a rest posture, as the Gauss
+// paper's u0 = M (K_P0 (q_rest - q) - K_D0 q-dot) (Sec. IV). Each controller
+// maps the acceleration below through its own inertia and projector.
+template <typename Scalar, int N>
+struct NullSpacePosture {
+  bool enabled = false;
+  Vec<Scalar, N> rest = Vec<Scalar, N>::Zero();  // q_rest
+  Vec<Scalar, N> kp = Vec<Scalar, N>::Zero();    // K_P0 [1/s^2]
+  Vec<Scalar, N> kv = Vec<Scalar, N>::Zero();    // K_D0 [1/s]
+
+  // K_P0 (q_rest - q) - K_D0 q-dot
+  Vec<Scalar, N> acceleration(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) const {
+    return kp.cwiseProduct(rest - q) - kv.cwiseProduct(qd);
+  }
+  bool finite() const { return rest.allFinite() && kp.allFinite() && kv.allFinite(); }
+};
+
 template <typename Scalar, typename... Tasks>
 using TaskReferences = std::tuple<TaskReference<Scalar, Tasks::dim>...>;
 

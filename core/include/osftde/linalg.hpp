@@ -65,4 +65,86 @@ int spd_inverse_or_pseudo_inverse(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>&
   return dropped;
 }
 
+// Damped inverses that stay defined, and continuous, at and near rank loss.
+// For a matrix A with singular values sigma_i and the cut-off
+// eps = max(relative_threshold * |A|_F, absolute_threshold), each singular
+// value is inverted as
+//   1 / sigma            for sigma >= eps   (exact pseudo-inverse there)
+//   sigma / eps^2        for sigma <  eps   (damped least squares with the
+//                         damping lambda^2 = eps^2 - sigma^2, the numerical
+//                         filtering of Maciejewski and Klein 1988)
+// so the gain along a direction that approaches a singularity rises to 1/eps
+// and falls back to zero at the singularity itself, continuously on both
+// sides: no jump in torque when a posture crosses the threshold.
+template <typename Scalar>
+struct PseudoInverseSettings {
+  Scalar relative_threshold = Scalar(1e-3);  // eps relative to |A|_F (sigma_max <= |A|_F <= sqrt(rank) sigma_max)
+  Scalar absolute_threshold = Scalar(0);     // floor of eps (units of A)
+};
+
+// The same rule for a Gram matrix G = A A^T (eigenvalues sigma_i^2):
+//   G^# = U diag(1 / max(sigma_i^2, eps^2)) U^T,  eps^2 from trace(G) = |A|_F^2.
+// Fast path: a Cholesky inverse, accepted when 1 / trace(G^-1) >= eps^2 (a lower
+// bound of the smallest eigenvalue), so that no direction needs damping;
+// otherwise the eigen-decomposition. Returns the number of damped directions.
+template <typename Scalar, int P>
+int damped_gram_inverse(const Mat<Scalar, P, P>& gram, Mat<Scalar, P, P>& gram_inv,
+                        const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
+  const Scalar trace = gram.trace();
+  if (!gram.allFinite() || !(trace > Scalar(0))) {  // NaN/inf, or A = 0
+    gram_inv.setZero();
+    return P;
+  }
+  const Scalar eps_relative_squared = settings.relative_threshold * settings.relative_threshold * trace;
+  const Scalar eps_absolute_squared = settings.absolute_threshold * settings.absolute_threshold;
+  const Scalar eps_squared = eps_relative_squared > eps_absolute_squared ? eps_relative_squared : eps_absolute_squared;
+  Eigen::LLT<Mat<Scalar, P, P>> llt(gram);
+  if (llt.info() == Eigen::Success) {
+    gram_inv.setIdentity();
+    llt.solveInPlace(gram_inv);
+    const Scalar inverse_trace = gram_inv.trace();
+    if (inverse_trace > Scalar(0) && Scalar(1) >= eps_squared * inverse_trace) return 0;
+  }
+  Eigen::SelfAdjointEigenSolver<Mat<Scalar, P, P>> eig(gram);
+  const Vec<Scalar, P>& sigma_squared = eig.eigenvalues();
+  Vec<Scalar, P> weight;
+  int damped = 0;
+  for (int i = 0; i < P; ++i) {
+    if (sigma_squared(i) >= eps_squared) {
+      weight(i) = Scalar(1) / sigma_squared(i);
+    } else {
+      weight(i) = Scalar(1) / eps_squared;
+      ++damped;
+    }
+  }
+  gram_inv.noalias() = eig.eigenvectors() * weight.asDiagonal() * eig.eigenvectors().transpose();
+  return damped;
+}
+
+// Damped Moore-Penrose pseudo-inverse of a fixed-size matrix by the rule
+// above: A^+ = A^T (A A^T)^# for a wide A (A^T A for a tall one), which is the
+// rule because A^T u_i = sigma_i v_i. The tests compare it with an SVD.
+template <typename Scalar, int R, int C>
+int damped_pseudo_inverse(const Mat<Scalar, R, C>& a, Mat<Scalar, C, R>& a_pinv,
+                          const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
+  constexpr int P = R < C ? R : C;
+  if (!a.allFinite()) {  // NaN/inf: a zero result (not A^T 0, which would carry the NaN)
+    a_pinv.setZero();
+    return P;
+  }
+  Mat<Scalar, P, P> gram, gram_inv;
+  if constexpr (R <= C) {
+    gram.noalias() = a * a.transpose();
+  } else {
+    gram.noalias() = a.transpose() * a;
+  }
+  const int damped = damped_gram_inverse<Scalar, P>(gram, gram_inv, settings);
+  if constexpr (R <= C) {
+    a_pinv.noalias() = a.transpose() * gram_inv;
+  } else {
+    a_pinv.noalias() = gram_inv * a.transpose();
+  }
+  return damped;
+}
+
 }  // namespace osftde

@@ -37,6 +37,7 @@ class OsfController {
     Model nonlinear_model;  // b_hat + g_hat are computed from this (usually the same model)
     Gains gains{};
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+    NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
   };
 
   explicit OsfController(const Config& config) : config_(config), guard_(config.torque_limit) {}
@@ -76,6 +77,13 @@ class OsfController {
       tau.noalias() += level.task_consistent_jacobian.transpose() * force;                      // (34)
       higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
     });
+    if (config_.posture.enabled) {
+      // Null-space posture behaviour with full model compensation there:
+      //   Gamma += N_prev(k+1)^T [A_hat (K_P0 (q_rest - q) - K_D0 q-dot) + b + g]
+      // (with one task this is the Gauss law with N = M^-1, eq. 32 of Peters et al.).
+      const Vec<Scalar, N> posture_force = inertia * config_.posture.acceleration(m.q, m.qd) + nonlinear;
+      tau.noalias() += stack_.hierarchy.residual_null_space_projector().transpose() * posture_force;
+    }
     guard_.finish(tau, stack_.any_singular(), out);
     return out;
   }

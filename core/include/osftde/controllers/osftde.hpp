@@ -38,6 +38,8 @@
 
 #include <tuple>
 
+#include <Eigen/Cholesky>
+
 #include "osftde/controller_common.hpp"
 #include "osftde/task_stack.hpp"
 
@@ -58,9 +60,15 @@ class OsftdeController {
     Scalar period = Scalar(1e-3);              // L, the control period [s]
     Gains gains{};
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+    NullSpacePosture<Scalar, N> posture{};     // optional behaviour in the residual null space
   };
 
-  explicit OsftdeController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+  // A_bar itself (for the posture behaviour) is recovered from A_bar^-1 here,
+  // once, outside the control path.
+  explicit OsftdeController(const Config& config)
+      : config_(config),
+        guard_(config.torque_limit),
+        nominal_inertia_(config.nominal_inertia_inverse.llt().solve(Mat<Scalar, N, N>::Identity())) {}
 
   void reset() {
     guard_.reset();
@@ -113,9 +121,19 @@ class OsftdeController {
       mem.lambda_jacobian.noalias() = level.task_inertia * level.task_consistent_jacobian;
       mem.jacobian = level.jacobian;
     });
+    if (config_.posture.enabled) {
+      // Null-space posture behaviour, with the joint-space time-delay estimate
+      // H(t) ~ Gamma(t-L) - A_bar q-ddot(t-L) of (2) for its part of the
+      // nonlinearities:  Gamma += N_prev(k+1)^T [A_bar (K_P0 (q_rest - q) - K_D0 q-dot) + H].
+      // It leaves the tasks' estimates (11) exact: J_i|prev(i) A_bar^-1 N_prev(k+1)^T = 0.
+      Vec<Scalar, N> posture_force = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
+      if (have_history_) posture_force += torque_delayed_ - nominal_inertia_ * joint_acceleration_delayed;
+      tau.noalias() += stack_.hierarchy.residual_null_space_projector().transpose() * posture_force;
+    }
     qd_delayed_ = m.qd;
     have_history_ = true;
     if (!guard_.finish(tau, stack_.any_singular(), out)) have_history_ = false;
+    torque_delayed_ = out.torque;  // what the drives apply until the next step
     return out;
   }
 
@@ -131,7 +149,9 @@ class OsftdeController {
   SafetyGuard<Scalar, N> guard_;
   Stack stack_{};
   std::tuple<DelayedTask<Tasks::dim>...> memory_{};
-  Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();
+  Mat<Scalar, N, N> nominal_inertia_;                                  // A_bar
+  Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();                 // q-dot(t-L)
+  Vec<Scalar, N> torque_delayed_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as applied
   bool have_history_ = false;
 };
 

@@ -1,0 +1,127 @@
+// End-effector controllers of the Gauss-principle family (Peters et al. 2005,
+// Sec. III-B and the evaluation of Sec. IV): one task A q-ddot = b stacked from
+// the given task types (A = J, b from eq. 30), the null-space posture command
+// u0 = M (K_P0 (q_rest - q) - K_D0 q-dot) with gravity, Coriolis and
+// centrifugal compensation u1 = u0 + C + G, and the metric chosen per
+// controller:
+//   M^-2             resolved-acceleration kinematic control, eq. (31)
+//   M^-1             Khatib's operational-space control, eq. (32)
+//   I                identity metric, eq. (33)
+//   diag(1/tau_max)  torque-limit metric (Sec. III-B3)
+// M(q), C + G and J-dot q-dot come from the controller's model (which may be
+// wrong: that is what the experiment measures). The tasks are not prioritised:
+// Gauss' principle meets all rows of A at once.
+#pragma once
+
+#include <array>
+#include <tuple>
+#include <utility>
+
+#include <Eigen/Cholesky>
+
+#include "osftde/controller_common.hpp"
+#include "osftde/gauss.hpp"
+
+namespace osftde {
+
+template <typename Model, typename... Tasks>
+class GaussController {
+ public:
+  using Scalar = typename Model::ScalarType;
+  static constexpr int N = Model::dof;
+  static constexpr int K = (Tasks::dim + ...);  // rows of the stacked task
+  using Context = typename model_traits<Model>::Context;
+  using References = TaskReferences<Scalar, Tasks...>;
+  using Gains = TaskGains<Scalar, Tasks...>;
+
+  struct Config {
+    Model model;  // M(q), C + G, J and J-dot q-dot are computed from this
+    GaussMetric metric = GaussMetric::inverse_inertia;
+    Gains gains{};                           // K_P, K_D of eq. (25) per task
+    NullSpacePosture<Scalar, N> posture{};   // u0 (disabled: u0 = 0, u1 = C + G)
+    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));  // also tau_max of the metric
+    PseudoInverseSettings<Scalar> pseudo_inverse{};
+  };
+
+  explicit GaussController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+
+  void reset() { guard_.reset(); }
+  const Config& config() const { return config_; }
+  bool faulted() const { return guard_.faulted(); }
+  const Context& context() const { return context_; }
+
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
+    StepOutput<Scalar, N> out;
+    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
+    update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, context_);
+
+    Mat<Scalar, K, N> a;  // A = J (29)
+    Vec<Scalar, K> b;     // b (30)
+    stack_tasks(m.qd, refs, a, b, std::index_sequence_for<Tasks...>{});
+
+    const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, context_.kin);  // M(q)
+    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
+    inertia.llt().solveInPlace(inertia_inverse);
+    const Vec<Scalar, N> c_plus_g = nonlinear_effects(config_.model, context_.kin, m.qd);  // C + G = -F
+    Vec<Scalar, N> u0 = Vec<Scalar, N>::Zero();
+    if (config_.posture.enabled) u0 = inertia * config_.posture.acceleration(m.q, m.qd);  // Sec. IV
+    const Vec<Scalar, N> u1 = u0 + c_plus_g;
+
+    Vec<Scalar, N> u;
+    int lost = 0;
+    switch (config_.metric) {
+      case GaussMetric::inverse_inertia_squared:
+        lost = resolved_acceleration_control_law<Scalar, N, K>(inertia, inertia_inverse, a, b, u0, c_plus_g, u,
+                                                               config_.pseudo_inverse);  // (31)
+        break;
+      case GaussMetric::inverse_inertia:
+        lost = operational_space_control_law<Scalar, N, K>(inertia_inverse, a, b, u0, c_plus_g, u,
+                                                           config_.pseudo_inverse);  // (32)
+        break;
+      case GaussMetric::identity:
+        lost = identity_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, u,
+                                                         config_.pseudo_inverse);  // (33)
+        break;
+      case GaussMetric::inverse_torque_limit:
+        lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g,
+                                                             config_.torque_limit, u, config_.pseudo_inverse);
+        break;
+    }
+    guard_.finish(u, lost > 0, out);
+    return out;
+  }
+
+ private:
+  static constexpr std::array<int, sizeof...(Tasks)> dims_{Tasks::dim...};
+  static constexpr int offset(std::size_t i) {
+    int o = 0;
+    for (std::size_t j = 0; j < i; ++j) o += dims_[j];
+    return o;
+  }
+
+  template <std::size_t... I>
+  void stack_tasks(const Vec<Scalar, N>& qd, const References& refs, Mat<Scalar, K, N>& a, Vec<Scalar, K>& b,
+                   std::index_sequence<I...>) {
+    (stack_task<I>(qd, refs, a, b), ...);
+  }
+
+  template <std::size_t I>
+  void stack_task(const Vec<Scalar, N>& qd, const References& refs, Mat<Scalar, K, N>& a, Vec<Scalar, K>& b) {
+    using Task = std::tuple_element_t<I, std::tuple<Tasks...>>;
+    constexpr int M = Task::dim;
+    constexpr int row = offset(I);
+    const auto& ref = std::get<I>(refs);
+    const Mat<Scalar, M, N> j = Task::jacobian(context_);
+    const Vec<Scalar, M> e = Task::error(ref.position, Task::value(context_));
+    const Vec<Scalar, M> ed = ref.velocity - j * qd;
+    const Vec<Scalar, M> x_star = position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);
+    a.template middleRows<M>(row) = j;
+    b.template segment<M>(row) = end_effector_task_b<Scalar, M>(x_star, Task::jdot_qdot(context_));  // (30)
+  }
+
+  Config config_;
+  SafetyGuard<Scalar, N> guard_;
+  Context context_{};
+};
+
+}  // namespace osftde

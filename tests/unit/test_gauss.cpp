@@ -1,0 +1,555 @@
+// The Gauss-principle laws (Peters et al. 2005): the general law of Theorem 1
+// against a direct solution of the constrained least-squares problem (KKT
+// system, no pseudo-inverse, no matrix square root), Theorem 3, the closed
+// forms (eqs. 18, 22-24, 31-33, 39-42, 44-46) against the general law, the
+// damped pseudo-inverse against an SVD and across a singularity, and the
+// controllers (closed form vs the prioritised OSF with a null-space posture).
+#include <cmath>
+#include <random>
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+
+#include "alloc_counter.hpp"
+#include "osftde/controllers/gauss.hpp"
+#include "osftde/controllers/osf.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/gauss.hpp"
+#include "osftde/models/panda.hpp"
+#include "osftde/planar_chain.hpp"
+#include "test_util.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+using osftde::test::max_abs_diff;
+using osftde::test::random_spd;
+using osftde::test::random_vec;
+
+namespace {
+
+constexpr GaussMetric kMetrics[] = {GaussMetric::inverse_inertia_squared, GaussMetric::inverse_inertia,
+                                    GaussMetric::identity, GaussMetric::inverse_torque_limit};
+
+// N itself (not N^-1/2) for the KKT reference.
+template <int N>
+Mat<double, N, N> metric_matrix(GaussMetric metric, const Mat<double, N, N>& inertia, const Vec<double, N>& tau_max) {
+  const Mat<double, N, N> minv = inertia.inverse();
+  switch (metric) {
+    case GaussMetric::inverse_inertia_squared: return minv * minv;
+    case GaussMetric::inverse_inertia: return minv;
+    case GaussMetric::identity: return Mat<double, N, N>::Identity();
+    case GaussMetric::inverse_torque_limit: return tau_max.cwiseInverse().asDiagonal();
+  }
+  return Mat<double, N, N>::Identity();
+}
+
+// min (u - u1)^T W (u - u1) subject to A M^-1 (D u + F) = b, solved as its KKT
+// system [2W  G^T; G  0] [u; mu] = [2 W u1; b - A M^-1 F], G = A M^-1 D.
+Eigen::VectorXd kkt_command(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Eigen::MatrixXd& minv,
+                            const Eigen::VectorXd& f, const Eigen::MatrixXd& d, const Eigen::MatrixXd& w,
+                            const Eigen::VectorXd& u1) {
+  const Eigen::Index p = d.cols(), k = a.rows();
+  const Eigen::MatrixXd g = a * minv * d;
+  Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(p + k, p + k);
+  kkt.topLeftCorner(p, p) = 2.0 * w;
+  kkt.topRightCorner(p, k) = g.transpose();
+  kkt.bottomLeftCorner(k, p) = g;
+  Eigen::VectorXd rhs(p + k);
+  rhs.head(p) = 2.0 * w * u1;
+  rhs.tail(k) = b - a * minv * f;
+  return kkt.fullPivLu().solve(rhs).head(p);
+}
+
+struct PandaState {
+  SpatialChain<double, 7> model = models::panda<double>();
+  SpatialKinematics<double, 7> kin;
+  Vec<double, 7> q, qd;
+  Mat<double, 7, 7> inertia, inertia_inverse;
+  Vec<double, 7> c_plus_g;
+  Mat<double, 6, 7> jacobian;
+  Vec<double, 6> jdot_qdot;
+
+  explicit PandaState(std::mt19937& rng) {
+    q = random_vec<7>(rng, -1.2, 1.2);
+    q(3) = -1.0 - 0.8 * (q(3) + 1.2) / 2.4;  // elbow bent, away from the stretched singularity
+    qd = random_vec<7>(rng, -1.0, 1.0);
+    forward_kinematics(model, q, kin);
+    inertia = mass_matrix(model, kin);
+    inertia_inverse = inertia.inverse();
+    c_plus_g = nonlinear_effects(model, kin, qd);
+    jacobian = tool_jacobian(model, kin);
+    jdot_qdot = tool_jdot_qdot(model, kin, qd);
+  }
+};
+
+const Vec<double, 7> kPandaTorqueLimit = (Vec<double, 7>() << 87, 87, 87, 87, 12, 12, 12).finished();
+
+}  // namespace
+
+TEST_GROUP(GaussLaw){};
+
+// Theorem 1 (eq. 6) and its u1 form (eq. 12): u minimises (u - u1)^T N (u - u1)
+// under the task, checked for every metric against the KKT solution.
+TEST(GaussLaw, GeneralLawIsTheConstrainedMinimumForEveryMetric) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Mat<double, 7, 7> m = random_spd<7>(rng, 0.2);
+    const Mat<double, 7, 7> minv = m.inverse();
+    const Mat<double, 3, 7> a = Mat<double, 3, 7>::Random();
+    const Vec<double, 3> b = random_vec<3>(rng, -2, 2);
+    const Vec<double, 7> f = random_vec<7>(rng, -5, 5);
+    const Vec<double, 7> tau_max = random_vec<7>(rng, 5, 90);
+    const Vec<double, 7> u1 = trial == 0 ? Vec<double, 7>::Zero().eval() : random_vec<7>(rng, -3, 3);
+    for (GaussMetric metric : kMetrics) {
+      Vec<double, 7> u;
+      const int damped = gauss_control_law<double, 7, 3>(a, b, minv, f, metric_inverse_sqrt<double, 7>(metric, m, tau_max),
+                                                         u1, u);
+      LONGS_EQUAL(0, damped);
+      const Eigen::VectorXd reference =
+          kkt_command(a, b, minv, f, Eigen::MatrixXd::Identity(7, 7), metric_matrix<7>(metric, m, tau_max), u1);
+      CHECK_TRUE(max_abs_diff(u, reference) < 1e-8 * (1.0 + reference.norm()));
+    }
+  }
+}
+
+// Theorem 3: for any joint-space command u1 the task A q-ddot = b is met
+// exactly by the plant (exact model), and u1 only moves u within the task's
+// null space.
+TEST(GaussLaw, Theorem3TaskMetForAnyJointSpaceCommand) {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 4; ++trial) {
+    PandaState s(rng);
+    const Mat<double, 3, 7> a = s.jacobian.topRows<3>();
+    const Vec<double, 3> b = random_vec<3>(rng, -3, 3);
+    const Vec<double, 7> f = -s.c_plus_g;
+    for (GaussMetric metric : kMetrics) {
+      const Mat<double, 7, 7> s_metric = metric_inverse_sqrt<double, 7>(metric, s.inertia, kPandaTorqueLimit);
+      Vec<double, 7> u_zero;
+      gauss_control_law<double, 7, 3>(a, b, s.inertia_inverse, f, s_metric, Vec<double, 7>::Zero().eval(), u_zero);
+      for (int j = 0; j < 3; ++j) {
+        const Vec<double, 7> u1 = random_vec<7>(rng, -50, 50);
+        Vec<double, 7> u;
+        gauss_control_law<double, 7, 3>(a, b, s.inertia_inverse, f, s_metric, u1, u);
+        // Plant: M q-ddot = u + F, by the RNEA-built model.
+        const Vec<double, 7> qdd = s.inertia.llt().solve(u + f);
+        CHECK_TRUE(max_abs_diff(a * qdd, b) < 1e-9 * (1.0 + b.norm()));
+        CHECK_TRUE((u - u_zero).norm() > 1e-3);  // u1 did change the command...
+        CHECK_TRUE((a * s.inertia_inverse * (u - u_zero)).norm() < 1e-9 * (u - u_zero).norm());  // ...in the null space
+      }
+    }
+  }
+}
+
+// Eq. (18): with A = I the law is M b + C + G whatever the metric and u1.
+TEST(GaussLaw, InverseDynamicsLawIsMetricAndCommandIndependent) {
+  std::mt19937 rng(13);
+  PandaState s(rng);
+  const Vec<double, 7> kp = Vec<double, 7>::Constant(100), kd = Vec<double, 7>::Constant(20);
+  const Vec<double, 7> b = joint_task_acceleration<double, 7>(random_vec<7>(rng, -1, 1), random_vec<7>(rng, -1, 1),
+                                                             random_vec<7>(rng, -1, 1), s.q, s.qd, kp, kd);
+  const Vec<double, 7> closed = inverse_dynamics_control_law<double, 7>(s.inertia, s.c_plus_g, b);
+  // Independent: the same torque from recursive Newton-Euler with q-ddot = b.
+  CHECK_TRUE(max_abs_diff(closed, inverse_dynamics(s.model, s.kin, s.qd, b)) < 1e-9);
+  for (GaussMetric metric : kMetrics) {
+    Vec<double, 7> u;
+    gauss_control_law<double, 7, 7>(Mat<double, 7, 7>::Identity(), b, s.inertia_inverse, -s.c_plus_g,
+                                    metric_inverse_sqrt<double, 7>(metric, s.inertia, kPandaTorqueLimit),
+                                    random_vec<7>(rng, -30, 30), u);
+    CHECK_TRUE(max_abs_diff(u, closed) < 1e-8 * (1.0 + closed.norm()));
+  }
+}
+
+// Eqs. (20)-(24): an overactuated arm D u = M q-ddot + C + G.
+TEST(GaussLaw, OveractuatedLawEqualsGeneralLawAndMeetsTheTrajectory) {
+  std::mt19937 rng(14);
+  const PlanarChain<double, 2> arm = uniform_rod_chain<double, 2>(0.4, 1.5);
+  PlanarKinematics<double, 2> kin;
+  const Vec<double, 2> q(0.4, 0.9), qd(0.3, -0.5);
+  forward_kinematics(arm, q, kin);
+  const Mat<double, 2, 2> m = mass_matrix(arm, kin);
+  const Vec<double, 2> c_plus_g = nonlinear_effects(arm, kin, qd);
+  const double l = 0.05;  // moment arm [m], eq. (21)
+  Mat<double, 2, 4> d;
+  d << -l, l, 0, 0, 0, 0, -l, l;
+  Mat<double, 4, 2> d_pinv;
+  LONGS_EQUAL(0, (damped_pseudo_inverse<double, 2, 4>(d, d_pinv)));
+  const Vec<double, 2> b = random_vec<2>(rng, -2, 2);
+  const Vec<double, 4> closed = overactuated_inverse_dynamics_control_law<double, 2, 4>(d_pinv, m, c_plus_g, b);
+  Vec<double, 4> u;
+  gauss_control_law_actuated<double, 2, 2, 4>(Mat<double, 2, 2>::Identity(), b, m.inverse(), -c_plus_g, d,
+                                              Mat<double, 4, 4>::Identity(), Vec<double, 4>::Zero().eval(), u);
+  CHECK_TRUE(max_abs_diff(u, closed) < 1e-9 * closed.norm());
+  CHECK_TRUE(max_abs_diff(m.inverse() * (d * closed - c_plus_g), b) < 1e-9);  // q-ddot = b
+  const Eigen::VectorXd reference = kkt_command(Eigen::MatrixXd::Identity(2, 2), b, m.inverse(), -c_plus_g, d,
+                                                Eigen::MatrixXd::Identity(4, 4), Eigen::VectorXd::Zero(4));
+  CHECK_TRUE(max_abs_diff(closed, reference) < 1e-9 * closed.norm());
+  // Opposing muscles share the load: each pair pulls equal and opposite.
+  DOUBLES_EQUAL(-closed(0), closed(1), 1e-9 * closed.norm());
+}
+
+// Eqs. (31), (32), (33) and the torque-limit metric against the general law
+// with u1 = u0 + C + G, for the 3-row position task and the full 6-row task.
+template <int K>
+static void check_end_effector_closed_forms(unsigned seed) {
+  std::mt19937 rng(seed);
+  for (int trial = 0; trial < 4; ++trial) {
+    PandaState s(rng);
+    const Mat<double, K, 7> j = s.jacobian.template topRows<K>();
+    const Vec<double, K> b = end_effector_task_b<double, K>(random_vec<K>(rng, -2, 2), s.jdot_qdot.template head<K>());
+    const Vec<double, 7> u0 = null_space_posture_command<double, 7>(
+        s.inertia, random_vec<7>(rng, -0.5, 0.5), s.q, s.qd, Vec<double, 7>::Constant(25), Vec<double, 7>::Constant(10));
+    const Vec<double, 7> u1 = u0 + s.c_plus_g;
+    Vec<double, 7> closed[4];
+    resolved_acceleration_control_law<double, 7, K>(s.inertia, s.inertia_inverse, j, b, u0, s.c_plus_g, closed[0]);
+    operational_space_control_law<double, 7, K>(s.inertia_inverse, j, b, u0, s.c_plus_g, closed[1]);
+    identity_metric_control_law<double, 7, K>(s.inertia_inverse, j, b, u1, s.c_plus_g, closed[2]);
+    torque_limit_metric_control_law<double, 7, K>(s.inertia_inverse, j, b, u1, s.c_plus_g, kPandaTorqueLimit,
+                                                  closed[3]);
+    for (int i = 0; i < 4; ++i) {
+      Vec<double, 7> general;
+      gauss_control_law<double, 7, K>(j, b, s.inertia_inverse, -s.c_plus_g,
+                                      metric_inverse_sqrt<double, 7>(kMetrics[i], s.inertia, kPandaTorqueLimit), u1,
+                                      general);
+      CHECK_TRUE(max_abs_diff(closed[i], general) < 1e-8 * (1.0 + general.norm()));
+    }
+    // The metrics differ (else the comparison would prove little).
+    CHECK_TRUE((closed[0] - closed[1]).norm() > 1e-3);
+    CHECK_TRUE((closed[1] - closed[2]).norm() > 1e-3);
+  }
+}
+
+TEST(GaussLaw, EndEffectorClosedFormsEqualGeneralLawPosition) { check_end_effector_closed_forms<3>(15); }
+TEST(GaussLaw, EndEffectorClosedFormsEqualGeneralLawPose) { check_end_effector_closed_forms<6>(16); }
+
+// Eqs. (35)-(42): impedance control, A = M_d J and b of (38), against the
+// general law; and the realised acceleration obeys the target impedance (35).
+TEST(GaussLaw, ImpedanceClosedFormsEqualGeneralLawAndRealiseTheImpedance) {
+  std::mt19937 rng(17);
+  PandaState s(rng);
+  const Mat<double, 6, 7> j = s.jacobian;
+  const Mat<double, 6, 6> md = random_spd<6>(rng, 0.5), dd = random_spd<6>(rng, 5.0), pd = random_spd<6>(rng, 50.0);
+  const Vec<double, 6> fc = random_vec<6>(rng, -5, 5), xd = random_vec<6>(rng, -0.1, 0.1),
+                       xdd = random_vec<6>(rng, -0.2, 0.2), xddd = random_vec<6>(rng, -1, 1),
+                       x = random_vec<6>(rng, -0.1, 0.1);
+  const Vec<double, 6> xdot = j * s.qd;
+  const Vec<double, 6> b = impedance_task_b<double, 6>(md, dd, pd, fc, xd, xdd, xddd, x, xdot, s.jdot_qdot);
+  const Mat<double, 6, 7> a = md * j;
+  const Vec<double, 7> u0 = null_space_posture_command<double, 7>(
+      s.inertia, Vec<double, 7>::Zero().eval(), s.q, s.qd, Vec<double, 7>::Constant(25), Vec<double, 7>::Constant(10));
+  Vec<double, 7> kinematic, consistent, general;
+  impedance_control_law_kinematic<double, 7, 6>(s.inertia, s.inertia_inverse, j, md, b, u0, s.c_plus_g, kinematic);
+  impedance_control_law_dynamically_consistent<double, 7, 6>(s.inertia_inverse, j, md, b, u0, s.c_plus_g, consistent);
+  gauss_control_law<double, 7, 6>(a, b, s.inertia_inverse, -s.c_plus_g,
+                                  metric_inverse_sqrt<double, 7>(GaussMetric::inverse_inertia_squared, s.inertia,
+                                                                 kPandaTorqueLimit),
+                                  u0 + s.c_plus_g, general);
+  CHECK_TRUE(max_abs_diff(kinematic, general) < 1e-8 * (1.0 + general.norm()));
+  gauss_control_law<double, 7, 6>(a, b, s.inertia_inverse, -s.c_plus_g,
+                                  metric_inverse_sqrt<double, 7>(GaussMetric::inverse_inertia, s.inertia,
+                                                                 kPandaTorqueLimit),
+                                  u0 + s.c_plus_g, general);
+  CHECK_TRUE(max_abs_diff(consistent, general) < 1e-8 * (1.0 + general.norm()));
+  // (35) through the plant: M_d (x-ddot_d - x-ddot) + D_d (x-dot_d - x-dot) + P_d (x_d - x) = F_C.
+  for (const Vec<double, 7>& u : {kinematic, consistent}) {
+    const Vec<double, 7> qdd = s.inertia.llt().solve(u - s.c_plus_g);
+    const Vec<double, 6> x_ddot = j * qdd + s.jdot_qdot;
+    const Vec<double, 6> lhs = md * (xddd - x_ddot) + dd * (xdd - xdot) + pd * (xd - x);
+    CHECK_TRUE(max_abs_diff(lhs, fc) < 1e-8 * (1.0 + fc.norm()));
+  }
+}
+
+// Eqs. (43)-(46): hybrid control, constraint J_phi q-ddot = -J-dot_phi q-dot
+// with u1 = C + G + J_phi^T F_d (44), for three metrics.
+TEST(GaussLaw, HybridClosedFormEqualsGeneralLaw) {
+  std::mt19937 rng(18);
+  PandaState s(rng);
+  const Mat<double, 1, 7> j_phi = s.jacobian.row(2);  // keep the tool on a horizontal plane
+  const Vec<double, 1> b_phi = -s.jdot_qdot.segment<1>(2);
+  const Vec<double, 1> f_d(-15.0);  // push down with 15 N
+  for (GaussMetric metric : {GaussMetric::inverse_inertia_squared, GaussMetric::inverse_inertia, GaussMetric::identity}) {
+    const Mat<double, 7, 7> s_metric = metric_inverse_sqrt<double, 7>(metric, s.inertia, kPandaTorqueLimit);
+    Vec<double, 7> closed, general;
+    hybrid_control_law<double, 7, 1>(s.inertia_inverse, s_metric, j_phi, b_phi, f_d, s.c_plus_g, closed);
+    gauss_control_law<double, 7, 1>(j_phi, b_phi, s.inertia_inverse, -s.c_plus_g, s_metric,
+                                    s.c_plus_g + j_phi.transpose() * f_d, general);
+    CHECK_TRUE(max_abs_diff(closed, general) < 1e-8 * (1.0 + general.norm()));
+    const Vec<double, 7> qdd = s.inertia.llt().solve(closed - s.c_plus_g);
+    DOUBLES_EQUAL(b_phi(0), (j_phi * qdd)(0), 1e-9);  // the constraint holds
+  }
+}
+
+TEST_GROUP(PseudoInverse){};
+
+static Eigen::MatrixXd svd_pseudo_inverse(const Eigen::MatrixXd& a, double cutoff) {
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  Eigen::VectorXd inv = svd.singularValues();
+  for (Eigen::Index i = 0; i < inv.size(); ++i) inv(i) = inv(i) > cutoff ? 1.0 / inv(i) : 0.0;
+  return svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+}
+
+TEST(PseudoInverse, EqualsSvdForFullRankWideAndTall) {
+  std::mt19937 rng(21);
+  const Mat<double, 3, 7> wide = Mat<double, 3, 7>::Random();
+  Mat<double, 7, 3> wide_pinv;
+  LONGS_EQUAL(0, (damped_pseudo_inverse<double, 3, 7>(wide, wide_pinv)));
+  CHECK_TRUE(max_abs_diff(wide_pinv, svd_pseudo_inverse(wide, 0.0)) < 1e-10);
+  const Mat<double, 6, 2> tall = Mat<double, 6, 2>::Random();
+  Mat<double, 2, 6> tall_pinv;
+  LONGS_EQUAL(0, (damped_pseudo_inverse<double, 6, 2>(tall, tall_pinv)));
+  CHECK_TRUE(max_abs_diff(tall_pinv, svd_pseudo_inverse(tall, 0.0)) < 1e-10);
+  // Penrose conditions.
+  CHECK_TRUE(max_abs_diff(wide * wide_pinv * wide, wide) < 1e-10);
+  CHECK_TRUE(max_abs_diff(wide_pinv * wide * wide_pinv, wide_pinv) < 1e-10);
+  CHECK_TRUE(max_abs_diff((wide * wide_pinv).transpose(), wide * wide_pinv) < 1e-10);
+}
+
+TEST(PseudoInverse, RankDeficientAndNonFiniteInputs) {
+  // Rank 2 of 3: the lost direction is dropped, the rest is the exact pseudo-inverse.
+  Mat<double, 3, 7> a = Mat<double, 3, 7>::Random();
+  a.row(2) = 0.5 * a.row(0) - 2.0 * a.row(1);
+  Mat<double, 7, 3> a_pinv;
+  LONGS_EQUAL(1, (damped_pseudo_inverse<double, 3, 7>(a, a_pinv)));
+  CHECK_TRUE(max_abs_diff(a_pinv, svd_pseudo_inverse(a, 1e-9)) < 1e-6);
+  CHECK_TRUE(max_abs_diff(a * a_pinv * a, a) < 1e-7);
+  // Zero and NaN: a zero result, every direction reported lost.
+  LONGS_EQUAL(3, (damped_pseudo_inverse<double, 3, 7>(Mat<double, 3, 7>::Zero(), a_pinv)));
+  CHECK_TRUE(a_pinv.isZero(0.0));
+  a(1, 4) = std::nan("");
+  LONGS_EQUAL(3, (damped_pseudo_inverse<double, 3, 7>(a, a_pinv)));
+  CHECK_TRUE(a_pinv.allFinite());
+}
+
+// The gain along a direction with singular value sigma is 1/sigma above the
+// cut-off eps and sigma/eps^2 below it: continuous through eps and through the
+// singularity (sigma = 0, and sigma < 0 read as the mirrored posture).
+TEST(PseudoInverse, GainIsContinuousAcrossTheCutOffAndTheSingularity) {
+  const double eps = 1e-2;
+  PseudoInverseSettings<double> settings;
+  settings.relative_threshold = 0.0;
+  settings.absolute_threshold = eps;
+  auto gain = [&](double sigma) {
+    Mat<double, 2, 3> a = Mat<double, 2, 3>::Zero();
+    a(0, 0) = 1.0;
+    a(1, 1) = sigma;
+    Mat<double, 3, 2> p;
+    damped_pseudo_inverse<double, 2, 3>(a, p, settings);
+    return p(1, 1);
+  };
+  DOUBLES_EQUAL(1.0 / 0.5, gain(0.5), 1e-12);          // exact far from the singularity
+  DOUBLES_EQUAL(1.0 / eps, gain(eps * (1 + 1e-9)), 1e-3);  // just above the cut-off
+  DOUBLES_EQUAL(1.0 / eps, gain(eps * (1 - 1e-9)), 1e-3);  // just below: no jump
+  DOUBLES_EQUAL(0.5 / eps, gain(0.5 * eps), 1e-9);     // the linear ramp sigma/eps^2
+  DOUBLES_EQUAL(0.0, gain(0.0), 1e-15);                // zero at the singularity
+  DOUBLES_EQUAL(-gain(1e-4), gain(-1e-4), 1e-12);      // odd: both sides meet at zero
+}
+
+TEST_GROUP(GaussController){};
+
+namespace {
+using PandaGauss = GaussController<SpatialChain<double, 7>, ToolPositionTask>;
+using PandaOsf = OsfController<SpatialChain<double, 7>, ToolPositionTask>;
+using PandaOsftde = OsftdeController<SpatialChain<double, 7>, ToolPositionTask>;
+
+NullSpacePosture<double, 7> panda_posture() {
+  NullSpacePosture<double, 7> p;
+  p.enabled = true;
+  p.rest << 0, -0.3, 0, -2.0, 0, 1.8, 0.8;
+  p.kp.setConstant(25.0);
+  p.kv.setConstant(10.0);
+  return p;
+}
+
+PositionGains<double, 3> position_gains() {
+  PositionGains<double, 3> g;
+  g.kp.setConstant(100.0);
+  g.kv.setConstant(20.0);
+  return g;
+}
+
+std::tuple<TaskReference<double, 3>> some_reference(std::mt19937& rng, const PandaState& s) {
+  TaskReference<double, 3> r;
+  r.position = s.kin.tool_position + random_vec<3>(rng, -0.02, 0.02);
+  r.velocity = random_vec<3>(rng, -0.1, 0.1);
+  r.acceleration = random_vec<3>(rng, -0.5, 0.5);
+  return {r};
+}
+}  // namespace
+
+// Two different algorithms for the same law: the prioritised OSF (one level,
+// null-space posture N^T (A u0acc + b + g)) and the closed form (32).
+TEST(GaussController, MetricInverseInertiaEqualsOsfWithNullSpacePosture) {
+  std::mt19937 rng(31);
+  PandaGauss::Config gc;
+  gc.model = models::panda<double>();
+  gc.metric = GaussMetric::inverse_inertia;
+  std::get<0>(gc.gains) = position_gains();
+  gc.posture = panda_posture();
+  PandaOsf::Config oc;
+  oc.inertia_model = oc.nonlinear_model = gc.model;
+  std::get<0>(oc.gains) = position_gains();
+  oc.posture = panda_posture();
+  PandaGauss gauss(gc);
+  PandaOsf osf(oc);
+  for (int trial = 0; trial < 5; ++trial) {
+    PandaState s(rng);
+    JointMeasurement<double, 7> m;
+    m.q = s.q;
+    m.qd = s.qd;
+    const auto refs = some_reference(rng, s);
+    const auto a = gauss.step(m, refs);
+    const auto b = osf.step(m, refs);
+    CHECK_TRUE(a.status == StepStatus::ok);
+    CHECK_TRUE(max_abs_diff(a.torque, b.torque) < 1e-8 * (1.0 + a.torque.norm()));
+  }
+}
+
+// The realised tool acceleration is x** - ... i.e. x-ddot = x** for every
+// metric (exact model), while the joint motion differs between metrics.
+TEST(GaussController, EveryMetricRealisesTheTaskAcceleration) {
+  std::mt19937 rng(32);
+  PandaState s(rng);
+  JointMeasurement<double, 7> m;
+  m.q = s.q;
+  m.qd = s.qd;
+  const auto refs = some_reference(rng, s);
+  const TaskReference<double, 3>& r = std::get<0>(refs);
+  const Vec<double, 3> x_star = r.acceleration + 20.0 * (r.velocity - s.jacobian.topRows<3>() * s.qd) +
+                                100.0 * (r.position - s.kin.tool_position);
+  Vec<double, 7> first_qdd = Vec<double, 7>::Zero();
+  for (GaussMetric metric : kMetrics) {
+    PandaGauss::Config c;
+    c.model = s.model;
+    c.metric = metric;
+    std::get<0>(c.gains) = position_gains();
+    c.posture = panda_posture();
+    c.torque_limit = Vec<double, 7>::Constant(1e4);
+    PandaGauss g(c);
+    const auto out = g.step(m, refs);
+    CHECK_TRUE(out.status == StepStatus::ok);
+    const Vec<double, 7> qdd = s.inertia.llt().solve(out.torque - s.c_plus_g);
+    const Vec<double, 3> x_ddot = s.jacobian.topRows<3>() * qdd + s.jdot_qdot.head<3>();
+    CHECK_TRUE(max_abs_diff(x_ddot, x_star) < 1e-8 * (1.0 + x_star.norm()));
+    if (metric == kMetrics[0]) {
+      first_qdd = qdd;
+    } else {
+      CHECK_TRUE((qdd - first_qdd).norm() > 1e-4);
+    }
+  }
+}
+
+// The paper's arm stretched out (q2 = q3 = 0) is a singular posture of the
+// end-effector position task. On both sides of it and at it, every metric
+// gives a finite torque within the limit, reports the singular task when it
+// damps, and the torque is continuous through the singularity.
+TEST(GaussController, SingularPostureGivesBoundedContinuousTorqueOnBothSides) {
+  using PlanarGauss = GaussController<PlanarChain<double, 3>, EndEffectorPositionTask>;
+  for (GaussMetric metric : kMetrics) {
+    PlanarGauss::Config c;
+    c.model = paper_3dof_arm<double>();
+    c.metric = metric;
+    std::get<0>(c.gains).kp.setConstant(100.0);
+    std::get<0>(c.gains).kv.setConstant(20.0);
+    c.posture.enabled = true;
+    c.posture.rest = Vec<double, 3>(0.5, 0.5, 0.5);
+    c.posture.kp.setConstant(25);
+    c.posture.kv.setConstant(10);
+    c.torque_limit = Vec<double, 3>::Constant(200.0);
+    auto torque_at = [&](double delta, StepStatus* status) {
+      PlanarGauss g(c);
+      JointMeasurement<double, 3> m;
+      m.q = Vec<double, 3>(0.3, delta, -delta);
+      std::tuple<TaskReference<double, 2>> refs;
+      std::get<0>(refs).position = Vec<double, 2>(0.3, 1.2);  // pulls the tool inward, along the lost direction
+      const auto out = g.step(m, refs);
+      if (status) *status = out.status;
+      CHECK_TRUE(out.torque.allFinite());
+      CHECK_TRUE((out.torque.cwiseAbs().array() <= 200.0).all());
+      return out.torque;
+    };
+    StepStatus st = StepStatus::ok;
+    const Vec<double, 3> at = torque_at(0.0, &st);
+    CHECK_TRUE(st == StepStatus::singular_task || st == StepStatus::torque_saturated);
+    // Below the cut-off the damped gain is linear in the distance to the
+    // singularity: the torque converges to its value at the singularity, from
+    // either side, a hundredfold closer for a hundredfold smaller distance.
+    for (double side : {-1.0, 1.0}) {
+      const double far = max_abs_diff(torque_at(side * 1e-7, nullptr), at);
+      const double near = max_abs_diff(torque_at(side * 1e-9, nullptr), at);
+      CHECK_TRUE(near <= 0.02 * far + 1e-9);
+      CHECK_TRUE(near < 1e-2 * (1.0 + at.norm()));
+    }
+    torque_at(0.6, &st);  // well away: the exact law
+    CHECK_TRUE(st == StepStatus::ok || st == StepStatus::torque_saturated);
+  }
+}
+
+TEST(GaussController, NonFiniteMeasurementLatchesZeroTorque) {
+  PandaGauss::Config c;
+  c.model = models::panda<double>();
+  PandaGauss g(c);
+  JointMeasurement<double, 7> m;
+  m.q << 0, -0.3, 0, -2.0, 0, 1.8, 0.8;
+  m.qd(2) = std::nan("");
+  const auto out = g.step(m, {});
+  CHECK_TRUE(out.status == StepStatus::fault_invalid_measurement);
+  CHECK_TRUE(out.torque.isZero(0.0));
+  m.qd(2) = 0.0;
+  CHECK_TRUE(g.step(m, {}).status == StepStatus::fault_invalid_measurement);  // latched
+  g.reset();
+  CHECK_FALSE(is_fault(g.step(m, {}).status));
+}
+
+// OSFTDE's null-space posture acts only in the residual null space of the
+// tasks with respect to A_bar: J A_bar^-1 (Gamma_with - Gamma_without) = 0.
+TEST(GaussController, OsftdePostureBehaviourStaysInTheTaskNullSpace) {
+  std::mt19937 rng(33);
+  const SpatialChain<double, 7> model = models::panda<double>();
+  PandaOsftde::Config c;
+  c.kinematics = model;
+  PandaState s0(rng);
+  const Mat<double, 7, 7> a_bar = s0.inertia + 0.05 * Mat<double, 7, 7>::Identity();
+  c.nominal_inertia_inverse = a_bar.inverse();
+  std::get<0>(c.gains) = position_gains();
+  c.torque_limit = Vec<double, 7>::Constant(1e6);
+  PandaOsftde without(c);
+  c.posture = panda_posture();
+  PandaOsftde with(c);
+  for (int k = 0; k < 3; ++k) {  // the first step has no history; later steps add the joint-space TDE
+    PandaState s(rng);
+    JointMeasurement<double, 7> m;
+    m.q = s.q;
+    m.qd = s.qd;
+    const auto refs = some_reference(rng, s);
+    const Vec<double, 7> d = with.step(m, refs).torque - without.step(m, refs).torque;
+    CHECK_TRUE(d.norm() > 1e-2);
+    CHECK_TRUE((s.jacobian.topRows<3>() * c.nominal_inertia_inverse * d).norm() < 1e-9 * d.norm());
+  }
+}
+
+TEST(GaussController, StepsAllocateNothing) {
+  std::mt19937 rng(34);
+  PandaState s(rng);
+  JointMeasurement<double, 7> m;
+  m.q = s.q;
+  m.qd = s.qd;
+  const auto refs = some_reference(rng, s);
+  for (GaussMetric metric : kMetrics) {
+    PandaGauss::Config c;
+    c.model = s.model;
+    c.metric = metric;
+    c.posture = panda_posture();
+    PandaGauss g(c);
+    osftde::test::CountAllocations count;
+    for (int i = 0; i < 10; ++i) g.step(m, refs);
+    LONGS_EQUAL(0, count.count());
+  }
+  PandaOsftde::Config oc;
+  oc.kinematics = s.model;
+  oc.nominal_inertia_inverse = s.inertia_inverse;
+  oc.posture = panda_posture();
+  PandaOsftde o(oc);
+  osftde::test::CountAllocations count;
+  for (int i = 0; i < 10; ++i) o.step(m, refs);
+  LONGS_EQUAL(0, count.count());
+}
