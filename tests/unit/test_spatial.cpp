@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "osftde/models/panda.hpp"
+#include "osftde/models/planar_as_spatial.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/spatial_chain.hpp"
 #include "test_util.hpp"
@@ -18,23 +19,6 @@ using osftde::test::max_abs_diff;
 using osftde::test::random_vec;
 
 namespace {
-template <int N>
-SpatialChain<double, N> spatial_from_planar(const PlanarChain<double, N>& p) {
-  SpatialChain<double, N> s;
-  for (int i = 0; i < N; ++i) {
-    s.type[i] = JointType::revolute;
-    s.tree_rotation[i].setIdentity();
-    s.tree_translation[i] = Vec3<double>(i == 0 ? 0.0 : p.length[i - 1], 0, 0);
-    s.axis[i] = Vec3<double>::UnitZ();
-    s.mass[i] = p.mass[i];
-    s.com[i] = Vec3<double>(p.com[i], 0, 0);
-    s.inertia[i] = Vec3<double>(0.3 * p.inertia[i], 0.7 * p.inertia[i], p.inertia[i]).asDiagonal();
-  }
-  s.tool_translation = Vec3<double>(p.length[N - 1], 0, 0);
-  s.gravity = Vec3<double>(0, -p.gravity, 0);
-  return s;
-}
-
 // A 5-joint chain mixing revolute and prismatic joints with skewed axes.
 SpatialChain<double, 5> mixed_chain() {
   SpatialChain<double, 5> m;
@@ -121,7 +105,7 @@ TEST(Spatial, PlanarSpecialCaseMatchesPlanarModel) {
   PlanarChain<double, 4> p = uniform_rod_chain<double, 4>(0.4, 1.0);
   p.mass[1] = 2.0;
   p.com[2] = 0.1;
-  const SpatialChain<double, 4> s = spatial_from_planar(p);
+  const SpatialChain<double, 4> s = models::planar_as_spatial(p);
   std::mt19937 rng(72);
   for (int trial = 0; trial < 10; ++trial) {
     const Vec<double, 4> q = random_vec<4>(rng, -M_PI, M_PI);
