@@ -37,3 +37,9 @@ option(OSFTDE_BUILD_BENCH "Build the cycle-time benchmark" ON)
 if(OSFTDE_BUILD_BENCH)
   add_subdirectory(bench_cycle)
 endif()
+
+# URDF in and out (docs/urdf.md): import a URDF into a firmware model header,
+# export the built-in models as URDF.
+add_executable(urdf_tool urdf_tool/main.cpp)
+target_link_libraries(urdf_tool PRIVATE osftde::urdf)
+target_compile_options(urdf_tool PRIVATE ${OSFTDE_WARNINGS})
