@@ -46,3 +46,37 @@ osftde_add_test_suite(test_control_task LABEL sim SOURCES sim/test_control_task.
 osftde_add_test_suite(test_plant LABEL sim SOURCES sim/test_plant.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_paper_scenario LABEL sim SOURCES sim/test_paper_scenario.cpp
                       LIBS osftde::sim osftde::generated)
+
+# URDF in and out. test_urdf reads the fixtures in tests/data.
+osftde_add_test_suite(test_urdf LABEL unit SOURCES unit/test_urdf.cpp LIBS osftde::urdf)
+target_compile_definitions(test_urdf PRIVATE OSFTDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# The generator end to end: at build time urdf_tool exports the built-in models
+# as URDF and imports those files into model headers, which test_urdf_generated
+# compiles and compares with the built-in models.
+set(urdf_generated_dir ${CMAKE_CURRENT_BINARY_DIR}/urdf_generated)
+set(urdf_generated_headers)
+foreach(model panda paper_3dof_arm)
+  set(urdf_file ${urdf_generated_dir}/${model}.urdf)
+  set(header ${urdf_generated_dir}/osftde_generated/${model}_from_urdf.hpp)
+  add_custom_command(
+    OUTPUT ${urdf_file} ${header}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${urdf_generated_dir}/osftde_generated
+    COMMAND urdf_tool export --model ${model} --out ${urdf_file}
+    COMMAND urdf_tool import ${urdf_file} --name ${model}_from_urdf --out ${header}
+    DEPENDS urdf_tool
+    COMMENT "URDF round trip of ${model} through urdf_tool (export, import to a model header)"
+    VERBATIM)
+  list(APPEND urdf_generated_headers ${header})
+endforeach()
+osftde_add_test_suite(test_urdf_generated LABEL unit SOURCES unit/test_urdf_generated.cpp ${urdf_generated_headers})
+target_include_directories(test_urdf_generated PRIVATE ${urdf_generated_dir})
+# urdf_tool on a bad URDF: non-zero exit, the error on stderr.
+add_test(NAME urdf_tool.import_malformed_fails
+         COMMAND urdf_tool import ${CMAKE_CURRENT_SOURCE_DIR}/data/malformed.urdf --name bad
+                 --out ${urdf_generated_dir}/bad.hpp)
+add_test(NAME urdf_tool.import_malformed_says_where
+         COMMAND urdf_tool import ${CMAKE_CURRENT_SOURCE_DIR}/data/malformed.urdf --name bad
+                 --out ${urdf_generated_dir}/bad.hpp)
+set_tests_properties(urdf_tool.import_malformed_fails PROPERTIES WILL_FAIL TRUE LABELS unit)
+set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "malformed.urdf: malformed XML at line 5, column 3")
