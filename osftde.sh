@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 # Debian 12 packages each command needs.
-PKGS_BUILD=(cmake ninja-build g++ pkg-config libeigen3-dev libcpputest-dev)
+PKGS_BUILD=(cmake ninja-build g++ pkg-config libeigen3-dev libcpputest-dev liburdfdom-dev)
 PKGS_PLOT=(python3-matplotlib)
 
 ensure_packages() {
