@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The two README commands.
-#   ./osftde.sh main   install what is missing, build host-release, run the paper scenario, plot
+#   ./osftde.sh main   install what is missing, build host-release, run both papers' scenarios, plot
 #   ./osftde.sh test   install what is missing, build host-debug (ASan/UBSan, Eigen malloc guard), run all tests
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -37,6 +37,7 @@ case "${1:-}" in
     ./build/host-release/targets/host_sim --out results
     # Debian's interpreter: it sees python3-matplotlib (a python3 earlier on PATH may not).
     /usr/bin/python3 sim/scripts/plot_paper_table1.py results
+    /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     ;;
   test)
     ensure_packages "${PKGS_BUILD[@]}"

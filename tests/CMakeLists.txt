@@ -45,6 +45,8 @@ osftde_add_test_suite(test_nominal_inertia LABEL unit SOURCES unit/test_nominal_
 osftde_add_test_suite(test_schedule LABEL unit SOURCES unit/test_schedule.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_control_task LABEL sim SOURCES sim/test_control_task.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_plant LABEL sim SOURCES sim/test_plant.cpp LIBS osftde::sim)
+osftde_add_test_suite(test_gauss_scenario LABEL sim SOURCES sim/test_gauss_scenario.cpp LIBS osftde::sim)
+osftde_add_test_suite(test_spatial_control LABEL sim SOURCES sim/test_spatial_control.cpp LIBS osftde::sim)
 osftde_add_test_suite(test_paper_scenario LABEL sim SOURCES sim/test_paper_scenario.cpp
                       LIBS osftde::sim osftde::generated)
 

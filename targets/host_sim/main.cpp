@@ -1,7 +1,9 @@
 // Host simulation image: the firmware's controllers against the in-process
-// plant, running the OSFTDE paper's experiment (Table I, Figs. 2-3).
+// plant, running the OSFTDE paper's experiment (Table I, Figs. 2-3), then the
+// Gauss-principle paper's (the 7-DOF figure eight, its Table I, Figs. 2-4).
 //
 //   host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] [--realtime]
+//            [--no-gauss] [--gauss-only]
 //
 // Every case runs through the firmware loop (static schedule, control task,
 // in-process bus over the plant), in simulated time unless --realtime paces
@@ -18,6 +20,7 @@
 #include <string>
 
 #include "osftde/hal/realtime.hpp"
+#include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
@@ -31,36 +34,13 @@ void describe(const osftde::NominalInertiaTable<3>& t) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+bool run_osftde_paper(const std::string& out_dir, osftde::sim::PaperScenarioOptions o, bool sweep,
+                      double identity_nominal) {
   using namespace osftde;
   using namespace osftde::sim;
-  std::string out_dir = "results";
-  PaperScenarioOptions o;
-  bool sweep = true;
-  double identity_nominal = 0.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "host_sim: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--out") out_dir = value();
-    else if (a == "--duration") o.duration = std::atof(value());
-    else if (a == "--amplitude") o.swing_amplitude_deg = std::atof(value());
-    else if (a == "--no-sweep") sweep = false;
-    else if (a == "--realtime") o.realtime = true;
-    else if (a == "--nominal-identity") identity_nominal = std::atof(value());
-    else {
-      std::fprintf(stderr,
-                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] [--realtime]\n");
-      return 2;
-    }
-  }
   namespace fs = std::filesystem;
-  fs::create_directories(fs::path(out_dir) / "paper_table1");
+  bool ok = true;
 
   const auto& exact = generated::paper_arm;
   const auto& alternating = generated::paper_arm_alternating_5pct;
@@ -87,7 +67,7 @@ int main(int argc, char** argv) {
   const auto rows = run_paper_table1(o, nominal, /*keep_rows=*/true);
   print_paper_table1(stdout, rows);
   print_loop_timing(stdout, rows, o.realtime);
-  bool ok = write_paper_table1_json((fs::path(out_dir) / "paper_table1.json").string(), rows);
+  ok = write_paper_table1_json((fs::path(out_dir) / "paper_table1.json").string(), rows);
   for (const auto& r : rows) {
     const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) + ".csv";
     ok = write_case_csv((fs::path(out_dir) / "paper_table1" / name).string(), r) && ok;
@@ -100,5 +80,77 @@ int main(int argc, char** argv) {
                                     PaperModelError::params_5pct) && ok;
   }
   std::printf("\nwrote %s/paper_table1.json, %s/paper_table1/*.csv\n", out_dir.c_str(), out_dir.c_str());
+  return ok;
+}
+
+bool run_gauss_paper(const std::string& out_dir) {
+  using namespace osftde::sim;
+  namespace fs = std::filesystem;
+  const GaussScenarioOptions o;
+  std::printf("\nGauss-principle paper scenario: Franka Panda (7 DOF, Gaz et al. 2019 parameters) tool point on a "
+              "figure eight in the y-z plane,\n%.2f m tall x %.2f m wide, 8 s and 4 s per cycle, %.1f s hold + %.1f s "
+              "phase ramp, %d cycles scored; control %.0f Hz, plant RK4 x%d;\nK_P = %.0f, K_D = %.0f, null-space "
+              "posture K_P0 = %.0f, K_D0 = %.0f toward the ready posture, u1 = u0 + C + G, same for all controllers;\n"
+              "model error alternating_10pct: the controller's link masses and inertias x(1 + %.2f, 1 - %.2f, ...)\n",
+              2 * o.height, o.width, o.settle_time, o.ramp_time, o.scored_cycles, 1.0 / o.period, o.substeps, o.kp,
+              o.kd, o.kp0, o.kd0, o.relative_error, o.relative_error);
+  std::vector<GaussNominalInertia> nominal;
+  const auto rows = run_gauss_table1(o, /*keep_rows=*/true, &nominal);
+  for (std::size_t i = 0; i < nominal.size(); ++i)
+    std::printf("OSFTDE A_bar[%s]: s = %.4f x A_model(q_rest); worst energy norm over the +/-%.2f rad grid %.3f%s\n",
+                i == 0 ? "none" : "alternating_10pct", nominal[i].scale, o.grid_half_width,
+                nominal[i].worst_energy_norm, nominal[i].admissible ? "" : " (NOT admissible)");
+  print_gauss_table1(stdout, rows);
+  bool ok = write_gauss_table1_json((fs::path(out_dir) / "gauss_table1.json").string(), rows, o, nominal);
+  for (const auto& r : rows) {
+    for (const GaussCaseResult* c : {&r.slow, &r.fast}) {
+      const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) +
+                               (c == &r.slow ? "_slow" : "_fast") + ".csv";
+      ok = write_gauss_case_csv((fs::path(out_dir) / "gauss_table1" / name).string(), *c) && ok;
+    }
+  }
+  std::printf("\nwrote %s/gauss_table1.json, %s/gauss_table1/*.csv\n", out_dir.c_str(), out_dir.c_str());
+  return ok;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace osftde;
+  using namespace osftde::sim;
+  std::string out_dir = "results";
+  PaperScenarioOptions o;
+  bool sweep = true;
+  double identity_nominal = 0.0;
+  bool gauss = true, paper = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "host_sim: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--out") out_dir = value();
+    else if (a == "--duration") o.duration = std::atof(value());
+    else if (a == "--amplitude") o.swing_amplitude_deg = std::atof(value());
+    else if (a == "--no-sweep") sweep = false;
+    else if (a == "--realtime") o.realtime = true;
+    else if (a == "--nominal-identity") identity_nominal = std::atof(value());
+    else if (a == "--no-gauss") gauss = false;
+    else if (a == "--gauss-only") paper = false;
+    else {
+      std::fprintf(stderr,
+                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] "
+                   "[--realtime] [--no-gauss] [--gauss-only]\n");
+      return 2;
+    }
+  }
+  namespace fs = std::filesystem;
+  fs::create_directories(fs::path(out_dir) / "paper_table1");
+  fs::create_directories(fs::path(out_dir) / "gauss_table1");
+  bool ok = true;
+  if (paper) ok = run_osftde_paper(out_dir, o, sweep, identity_nominal);
+  if (gauss) ok = run_gauss_paper(out_dir) && ok;
   return ok ? 0 : 1;
 }

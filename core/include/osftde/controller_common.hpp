@@ -19,11 +19,13 @@ struct model_traits;
 template <typename Scalar, int N>
 struct model_traits<PlanarChain<Scalar, N>> {
   using Context = PlanarTaskContext<Scalar, N>;
+  using Kinematics = PlanarKinematics<Scalar, N>;
 };
 
 template <typename Scalar, int N>
 struct model_traits<SpatialChain<Scalar, N>> {
   using Context = SpatialTaskContext<Scalar, N>;
+  using Kinematics = SpatialKinematics<Scalar, N>;
 };
 
 // Joint state as a drive measures it: positions and velocities, sampled.

@@ -16,10 +16,11 @@
 
 namespace osftde::sim {
 
-template <typename Scalar, int N>
+template <typename Scalar, int N, typename Plant = PlanarPlant<Scalar, N>>
 class InProcessBus {
  public:
-  explicit InProcessBus(PlanarPlant<Scalar, N>& plant) : plant_(plant) {}
+  static_assert(Plant::N == N, "the bus carries as many joints as the plant has");
+  explicit InProcessBus(Plant& plant) : plant_(plant) {}
 
   hal::BusResult read(hal::JointSample<Scalar, N>& out) {
     if (started_) plant_.step(pending_);
@@ -56,7 +57,7 @@ class InProcessBus {
   void set_fault_bits(std::uint32_t bits) { fault_bits_ = bits; }
 
  private:
-  PlanarPlant<Scalar, N>& plant_;
+  Plant& plant_;
   Vec<Scalar, N> pending_ = Vec<Scalar, N>::Zero();
   hal::BusStats stats_{};
   bool started_ = false;

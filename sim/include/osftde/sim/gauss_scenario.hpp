@@ -1,0 +1,111 @@
+// The Gauss-principle paper's experiment (Peters et al. 2005, Sec. IV, Table I,
+// Figs. 2-4) in simulation: a 7-DOF arm (the Franka Panda of
+// core/include/osftde/models/panda.hpp, standing in for the Sarcos Master Arm)
+// tracks a planar figure eight with its tool point, at 8 s and 4 s per cycle,
+// with the null-space posture PD u0 = M (K_P0 (q_rest - q) - K_D0 q-dot) and
+// the same gains for every controller: the metrics M^-2 (eq. 31), M^-1
+// (eq. 32), I (eq. 33), and OSFTDE (position task + null-space posture
+// behaviour, nonlinearities by time-delay estimation).
+//
+// The figure eight lies in the vertical y-z plane through the tool position at
+// the rest posture: z = z0 + h sin(theta), y = y0 + w sin(theta) cos(theta),
+// theta the phase; with the defaults h = 0.05 m and w = 0.1 m it is 0.10 m tall
+// and 0.10 m wide. The phase rate rises from 0 to 2 pi / T over a quintic ramp,
+// so the reference starts at rest; the RMS error is taken over the two full
+// cycles after the ramp.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/spatial_chain.hpp"
+#include "osftde/types.hpp"
+
+namespace osftde::sim {
+
+enum class GaussScenarioController { gauss_m2, gauss_m1, gauss_identity, osftde };
+enum class GaussModelError { none, alternating_10pct };
+
+const char* to_string(GaussScenarioController c);
+const char* to_string(GaussModelError e);
+
+struct GaussScenarioOptions {
+  double period = 1e-3;  // 1 kHz control
+  int substeps = 10;     // plant RK4 steps per period
+  // Panda "ready" posture [rad]: rest posture and start.
+  Vec<double, 7> rest_posture = (Vec<double, 7>() << 0.0, -M_PI / 4, 0.0, -3 * M_PI / 4, 0.0, M_PI / 2, M_PI / 4).finished();
+  double height = 0.05;      // h [m]: z swings +/- h
+  double width = 0.1;        // w [m]: y swings +/- w/2
+  double settle_time = 0.5;  // hold the centre first [s]
+  double ramp_time = 2.0;    // phase-rate ramp [s]
+  int scored_cycles = 2;
+  double kp = 100.0, kd = 20.0;     // task gains K_P, K_D (eq. 25), all controllers
+  double kp0 = 25.0, kd0 = 10.0;    // null-space posture gains K_P0, K_D0
+  double relative_error = 0.10;     // the "10%" of the model error
+  // Panda joint torque limits [N m] (datasheet): also tau_max of the metric.
+  Vec<double, 7> torque_limit = (Vec<double, 7>() << 87, 87, 87, 87, 12, 12, 12).finished();
+  // A_bar = s A_model(q_rest); s chosen over a grid of +/- grid_half_width per
+  // joint (grid_points per joint) by the energy norm of I - A^-1 A_bar.
+  double grid_half_width = 0.3;
+  int grid_points = 3;
+};
+
+// Phase of the figure eight and its derivatives.
+struct FigureEight {
+  Vec<double, 3> centre = Vec<double, 3>::Zero();
+  double height = 0.05, width = 0.1, omega = 0.0, settle = 0.0, ramp = 1.0;
+  // Reference position, velocity and acceleration at time t.
+  void sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<double, 3>& xdd) const;
+};
+
+// A_bar chosen for one controller model.
+struct GaussNominalInertia {
+  Mat<double, 7, 7> nominal_inertia = Mat<double, 7, 7>::Identity();
+  Mat<double, 7, 7> nominal_inertia_inverse = Mat<double, 7, 7>::Identity();
+  double scale = 1.0, worst_energy_norm = 0.0;
+  bool admissible = false;
+};
+GaussNominalInertia choose_gauss_nominal_inertia(const SpatialChain<double, 7>& model, const GaussScenarioOptions& o);
+
+// True plant and the controller's model for a model error.
+struct GaussCaseModels {
+  SpatialChain<double, 7> plant;
+  SpatialChain<double, 7> controller;
+};
+GaussCaseModels gauss_case_models(GaussModelError e, double relative_error);
+
+struct GaussCaseResult {
+  GaussScenarioController controller;
+  GaussModelError model_error;
+  double cycle_time = 0.0;            // [s]
+  double rms_error_m = 0.0;           // over the scored cycles
+  double max_error_m = 0.0;
+  double max_tde_energy_norm = 0.0;   // OSFTDE rows: along the path, true A(q)
+  long saturated_steps = 0;
+  bool faulted = false;
+  bool safe_stop = false;
+  // One row per control step: t, q0..q6, qd0..qd6, tau0..tau6, x, y, z, x_d, y_d, z_d, error_m.
+  std::vector<std::vector<double>> rows;
+  static std::vector<std::string> columns();
+};
+
+GaussCaseResult run_gauss_case(GaussScenarioController c, GaussModelError e, double cycle_time,
+                               const GaussScenarioOptions& o, const GaussNominalInertia& nominal, bool keep_rows);
+
+struct GaussTableRow {
+  GaussScenarioController controller;
+  GaussModelError model_error;
+  GaussCaseResult slow, fast;
+};
+
+// Every controller x model error at 8 s and 4 s per cycle.
+std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool keep_rows,
+                                            std::vector<GaussNominalInertia>* nominal_out = nullptr);
+void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows);
+bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
+                             const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal);
+bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r);
+
+}  // namespace osftde::sim

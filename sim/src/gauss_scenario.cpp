@@ -1,0 +1,357 @@
+#include "osftde/sim/gauss_scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "osftde/controllers/gauss.hpp"
+#include "osftde/controllers/osftde.hpp"
+#include "osftde/hal/control_task.hpp"
+#include "osftde/hal/posix_clock.hpp"
+#include "osftde/hal/trace.hpp"
+#include "osftde/models/panda.hpp"
+#include "osftde/nominal_inertia.hpp"
+#include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/virtual_clock.hpp"
+
+namespace osftde::sim {
+
+namespace {
+using Panda = SpatialChain<double, 7>;
+using Gauss = GaussController<Panda, ToolPositionTask>;
+using Osftde = OsftdeController<Panda, ToolPositionTask>;
+using Refs = std::tuple<TaskReference<double, 3>>;
+
+// The paper's Table I (Sarcos Master Arm, real robot): RMS error [m].
+struct PaperRow {
+  GaussScenarioController controller;
+  double slow, fast;
+};
+constexpr PaperRow kPaperTable1[] = {{GaussScenarioController::gauss_m2, 0.0122, 0.0130},
+                                     {GaussScenarioController::gauss_m1, 0.0126, 0.0136},
+                                     {GaussScenarioController::gauss_identity, 0.0130, 0.0140}};
+
+// Control 1 kHz, supervision 100 Hz, telemetry 10 Hz.
+constexpr hal::StaticSchedule<3> kGaussSchedule{
+    1'000'000, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};
+static_assert(kGaussSchedule.valid(), "the figure-eight scenario's schedule must fit its tick");
+
+NullSpacePosture<double, 7> posture(const GaussScenarioOptions& o) {
+  NullSpacePosture<double, 7> p;
+  p.enabled = true;
+  p.rest = o.rest_posture;
+  p.kp.setConstant(o.kp0);
+  p.kv.setConstant(o.kd0);
+  return p;
+}
+
+PositionGains<double, 3> task_gains(const GaussScenarioOptions& o) {
+  PositionGains<double, 3> g;
+  g.kp.setConstant(o.kp);
+  g.kv.setConstant(o.kd);
+  return g;
+}
+
+// Quintic ramp r(s) = 10 s^3 - 15 s^4 + 6 s^5 of the phase rate, its integral
+// and derivative, s in [0, 1].
+void quintic_ramp(double s, double& r, double& r_integral, double& r_dot) {
+  s = std::clamp(s, 0.0, 1.0);
+  const double s2 = s * s, s3 = s2 * s;
+  r = s3 * (10.0 - 15.0 * s + 6.0 * s2);
+  r_integral = s2 * s2 * (2.5 - 3.0 * s + s2);
+  r_dot = 30.0 * s2 * (1.0 - 2.0 * s + s2);
+}
+
+template <typename Clock, typename Controller>
+void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModels& models,
+                      const GaussScenarioOptions& o, const FigureEight& eight, double end_time, double score_from,
+                      const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
+  SpatialPlant<double, 7>::Config pc;
+  pc.model = models.plant;
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  SpatialPlant<double, 7> plant(pc);
+  plant.reset(o.rest_posture);
+  InProcessBus<double, 7, SpatialPlant<double, 7>> bus(plant);
+  hal::RingTrace<256> trace;
+  hal::ControlTask<decltype(bus), Controller> task(bus, controller, trace, {});
+
+  const long steps = static_cast<long>(std::llround(end_time / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  Refs refs;
+  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
+    auto& r = std::get<0>(refs);
+    eight.sample(static_cast<double>(stamp) * 1e-9, r.position, r.velocity, r.acceleration);
+    return refs;
+  };
+  SpatialKinematics<double, 7> kin;
+  double sum_squared = 0.0;
+  long scored = 0;
+  auto control = [&](std::uint64_t, hal::TimeNs now) {
+    const Vec<double, 7> tau = task.cycle(now, references_at);
+    if (is_fault(task.last_status())) res.faulted = true;
+    if (task.last_status() == StepStatus::torque_saturated) ++res.saturated_steps;
+    const double t = plant.time();
+    Vec<double, 3> xd, xdd_unused, xddd_unused;
+    eight.sample(t, xd, xdd_unused, xddd_unused);
+    forward_kinematics(models.plant, plant.q(), kin);
+    const Vec<double, 3> x = kin.tool_position;
+    const double err = (x - xd).norm();
+    if (t >= score_from - 0.5 * o.period) {
+      sum_squared += err * err;
+      ++scored;
+      res.max_error_m = std::max(res.max_error_m, std::isfinite(err) ? err : INFINITY);
+      if (nominal_inertia) {
+        res.max_tde_energy_norm = std::max(res.max_tde_energy_norm,
+                                           tde_stability_norm<double, 7>(mass_matrix(models.plant, kin),
+                                                                         *nominal_inertia, TdeNorm::energy));
+      }
+    }
+    if (keep_rows) {
+      std::vector<double> row;
+      row.reserve(29);
+      row.push_back(t);
+      for (int i = 0; i < 7; ++i) row.push_back(plant.q()(i));
+      for (int i = 0; i < 7; ++i) row.push_back(plant.qd()(i));
+      for (int i = 0; i < 7; ++i) row.push_back(tau(i));
+      for (int i = 0; i < 3; ++i) row.push_back(x(i));
+      for (int i = 0; i < 3; ++i) row.push_back(xd(i));
+      row.push_back(err);
+      res.rows.push_back(std::move(row));
+    }
+  };
+  auto supervision = [&](std::uint64_t, hal::TimeNs now) { task.supervise(now); };
+  auto telemetry = [&](std::uint64_t, hal::TimeNs) {};
+  hal::CyclicExecutive<Clock, 3, decltype(control), decltype(supervision), decltype(telemetry)> loop(
+      clock, kGaussSchedule, trace, control, supervision, telemetry);
+  loop.run(static_cast<std::uint64_t>(steps) + 1);
+  res.rms_error_m = scored > 0 ? std::sqrt(sum_squared / static_cast<double>(scored)) : 0.0;
+  if (!std::isfinite(res.rms_error_m)) res.rms_error_m = INFINITY;
+  res.safe_stop = task.stopped();
+}
+}  // namespace
+
+const char* to_string(GaussScenarioController c) {
+  switch (c) {
+    case GaussScenarioController::gauss_m2: return "gauss_m2";
+    case GaussScenarioController::gauss_m1: return "gauss_m1";
+    case GaussScenarioController::gauss_identity: return "gauss_identity";
+    case GaussScenarioController::osftde: return "osftde";
+  }
+  return "unknown";
+}
+
+const char* to_string(GaussModelError e) {
+  switch (e) {
+    case GaussModelError::none: return "none";
+    case GaussModelError::alternating_10pct: return "alternating_10pct";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> GaussCaseResult::columns() {
+  std::vector<std::string> c{"t"};
+  for (const char* p : {"q", "qd", "tau"})
+    for (int i = 0; i < 7; ++i) c.push_back(std::string(p) + std::to_string(i));
+  for (const char* p : {"x", "y", "z", "x_d", "y_d", "z_d", "error_m"}) c.push_back(p);
+  return c;
+}
+
+void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<double, 3>& xdd) const {
+  // theta' = omega r((t - settle) / ramp), so theta = omega ramp R(s) during the
+  // ramp and omega (t - settle - ramp / 2) after it.
+  const double tau = t - settle;
+  double theta = 0.0, theta_d = 0.0, theta_dd = 0.0;
+  if (tau > 0.0) {
+    double r, r_integral, r_dot;
+    quintic_ramp(tau / ramp, r, r_integral, r_dot);
+    if (tau < ramp) {
+      theta = omega * ramp * r_integral;
+      theta_d = omega * r;
+      theta_dd = omega * r_dot / ramp;
+    } else {
+      theta = omega * (tau - 0.5 * ramp);
+      theta_d = omega;
+    }
+  }
+  const double s = std::sin(theta), c = std::cos(theta);
+  const double s2 = std::sin(2.0 * theta), c2 = std::cos(2.0 * theta);
+  // z = h sin(theta), y = (w / 2) sin(2 theta)
+  const double z = height * s, dz = height * c, ddz = -height * s;
+  const double y = 0.5 * width * s2, dy = width * c2, ddy = -2.0 * width * s2;
+  x = centre + Vec<double, 3>(0.0, y, z);
+  xd = Vec<double, 3>(0.0, dy * theta_d, dz * theta_d);
+  xdd = Vec<double, 3>(0.0, ddy * theta_d * theta_d + dy * theta_dd, ddz * theta_d * theta_d + dz * theta_dd);
+}
+
+GaussCaseModels gauss_case_models(GaussModelError e, double relative_error) {
+  GaussCaseModels m{models::panda<double>(), models::panda<double>()};
+  if (e == GaussModelError::alternating_10pct) {
+    // Masses and inertias of the controller's model off by +/- r, alternating
+    // link by link (a uniform scaling would leave M^-1-weighted laws unchanged).
+    for (int i = 0; i < 7; ++i) {
+      const double f = 1.0 + (i % 2 == 0 ? relative_error : -relative_error);
+      m.controller.mass[i] *= f;
+      m.controller.inertia[i] *= f;
+    }
+  }
+  return m;
+}
+
+GaussNominalInertia choose_gauss_nominal_inertia(const SpatialChain<double, 7>& model, const GaussScenarioOptions& o) {
+  SpatialKinematics<double, 7> kin;
+  auto inertia_at = [&](const Vec<double, 7>& q) {
+    forward_kinematics(model, q, kin);
+    return mass_matrix(model, kin);
+  };
+  PostureGrid<double, 7> grid;
+  grid.lower = o.rest_posture.array() - o.grid_half_width;
+  grid.upper = o.rest_posture.array() + o.grid_half_width;
+  grid.points = o.grid_points;
+  const Mat<double, 7, 7> shape = inertia_at(o.rest_posture);
+  const auto r = choose_nominal_inertia<double, 7>(inertia_at, grid, shape, TdeNorm::energy);
+  GaussNominalInertia n;
+  n.nominal_inertia = r.nominal_inertia;
+  n.nominal_inertia_inverse = r.nominal_inertia_inverse;
+  n.scale = r.scale;
+  n.worst_energy_norm = r.worst_norm;
+  n.admissible = r.admissible;
+  return n;
+}
+
+GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError err, double cycle_time,
+                               const GaussScenarioOptions& o, const GaussNominalInertia& nominal, bool keep_rows) {
+  const GaussCaseModels models = gauss_case_models(err, o.relative_error);
+  GaussCaseResult res;
+  res.controller = which;
+  res.model_error = err;
+  res.cycle_time = cycle_time;
+  SpatialKinematics<double, 7> kin;
+  forward_kinematics(models.plant, o.rest_posture, kin);
+  FigureEight eight;
+  eight.centre = kin.tool_position;
+  eight.height = o.height;
+  eight.width = o.width;
+  eight.omega = 2.0 * M_PI / cycle_time;
+  eight.settle = o.settle_time;
+  eight.ramp = o.ramp_time;
+  const double score_from = o.settle_time + o.ramp_time;
+  const double end_time = score_from + o.scored_cycles * cycle_time;
+  VirtualClock clock;
+  if (which == GaussScenarioController::osftde) {
+    Osftde::Config c;
+    c.kinematics = models.controller;
+    c.nominal_inertia_inverse = nominal.nominal_inertia_inverse;
+    c.period = o.period;
+    std::get<0>(c.gains) = task_gains(o);
+    c.torque_limit = o.torque_limit;
+    c.posture = posture(o);
+    Osftde controller(c);
+    run_through_loop(clock, controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows,
+                     res);
+  } else {
+    Gauss::Config c;
+    c.model = models.controller;
+    c.metric = which == GaussScenarioController::gauss_m2   ? GaussMetric::inverse_inertia_squared
+               : which == GaussScenarioController::gauss_m1 ? GaussMetric::inverse_inertia
+                                                            : GaussMetric::identity;
+    std::get<0>(c.gains) = task_gains(o);
+    c.posture = posture(o);
+    c.torque_limit = o.torque_limit;
+    Gauss controller(c);
+    run_through_loop(clock, controller, models, o, eight, end_time, score_from, nullptr, keep_rows, res);
+  }
+  return res;
+}
+
+std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool keep_rows,
+                                            std::vector<GaussNominalInertia>* nominal_out) {
+  std::vector<GaussTableRow> rows;
+  std::vector<GaussNominalInertia> nominal;
+  for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
+    nominal.push_back(choose_gauss_nominal_inertia(gauss_case_models(e, o.relative_error).controller, o));
+  }
+  for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
+    for (GaussScenarioController c : {GaussScenarioController::gauss_m2, GaussScenarioController::gauss_m1,
+                                      GaussScenarioController::gauss_identity, GaussScenarioController::osftde}) {
+      const GaussNominalInertia& n = nominal[e == GaussModelError::none ? 0 : 1];
+      GaussTableRow row{c, e, run_gauss_case(c, e, 8.0, o, n, keep_rows), run_gauss_case(c, e, 4.0, o, n, keep_rows)};
+      rows.push_back(std::move(row));
+    }
+  }
+  if (nominal_out) *nominal_out = nominal;
+  return rows;
+}
+
+void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows) {
+  std::fprintf(f, "\nGauss-principle paper, Table I: RMS tool-position error [m] on the figure eight\n");
+  std::fprintf(f, "%-15s %-18s %12s %12s %11s %11s %8s   %s\n", "controller", "model_error", "slow (8 s)",
+               "fast (4 s)", "max slow", "max fast", "sat.", "paper (Sarcos arm) slow / fast");
+  for (const auto& r : rows) {
+    char paper[64] = "-";
+    for (const auto& p : kPaperTable1)
+      if (p.controller == r.controller) std::snprintf(paper, sizeof paper, "%.4f / %.4f", p.slow, p.fast);
+    std::fprintf(f, "%-15s %-18s %12.3e %12.3e %11.3e %11.3e %8ld   %s%s\n", to_string(r.controller),
+                 to_string(r.model_error), r.slow.rms_error_m, r.fast.rms_error_m, r.slow.max_error_m,
+                 r.fast.max_error_m, r.slow.saturated_steps + r.fast.saturated_steps, paper,
+                 (r.slow.faulted || r.fast.faulted || r.slow.safe_stop || r.fast.safe_stop) ? "  FAULT" : "");
+  }
+}
+
+bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
+                             const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "{\n  \"scenario\": {\"robot\": \"Franka Panda (Gaz et al. 2019 parameters)\", \"control_hz\": %.0f, "
+               "\"plant\": \"RK4, %d sub-steps per period\", \"figure_eight\": \"y-z plane through the tool at the rest "
+               "posture, z = z0 + %.3f sin(theta), y = y0 + %.3f sin(theta) cos(theta)\", \"cycles_s\": [8, 4], "
+               "\"score_from_s\": %.3f, \"scored_cycles\": %d, \"kp\": %.1f, \"kd\": %.1f, \"kp0\": %.1f, \"kd0\": %.1f, "
+               "\"model_error\": \"alternating_10pct: controller's link masses and inertias x(1 +/- %.2f), "
+               "alternating link by link\"},\n",
+               1.0 / o.period, o.substeps, o.height, o.width, o.settle_time + o.ramp_time, o.scored_cycles, o.kp, o.kd, o.kp0, o.kd0,
+               o.relative_error);
+  std::fprintf(f, "  \"osftde_nominal_inertia\": [");
+  for (std::size_t i = 0; i < nominal.size(); ++i)
+    std::fprintf(f, "%s{\"model_error\": \"%s\", \"scale\": %.6g, \"worst_energy_norm\": %.6g, \"admissible\": %s}",
+                 i ? ", " : "", i == 0 ? "none" : "alternating_10pct", nominal[i].scale, nominal[i].worst_energy_norm,
+                 nominal[i].admissible ? "true" : "false");
+  std::fprintf(f, "],\n  \"paper_table1\": [");
+  bool first = true;
+  for (const auto& p : kPaperTable1) {
+    std::fprintf(f, "%s{\"controller\": \"%s\", \"rms_error_slow_m\": %.4f, \"rms_error_fast_m\": %.4f}",
+                 first ? "" : ", ", to_string(p.controller), p.slow, p.fast);
+    first = false;
+  }
+  std::fprintf(f, "],\n  \"rows\": [\n");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    auto num = [](double v) { return std::isfinite(v) ? v : -1.0; };
+    std::fprintf(f,
+                 "    {\"controller\": \"%s\", \"model_error\": \"%s\", \"rms_error_slow_m\": %.6e, "
+                 "\"rms_error_fast_m\": %.6e, \"max_error_slow_m\": %.6e, \"max_error_fast_m\": %.6e, "
+                 "\"saturated_steps\": %ld, \"max_tde_energy_norm\": %.4f, \"faulted\": %s}%s\n",
+                 to_string(r.controller), to_string(r.model_error), num(r.slow.rms_error_m), num(r.fast.rms_error_m),
+                 num(r.slow.max_error_m), num(r.fast.max_error_m), r.slow.saturated_steps + r.fast.saturated_steps,
+                 std::max(r.slow.max_tde_energy_norm, r.fast.max_tde_energy_norm),
+                 (r.slow.faulted || r.fast.faulted || r.slow.safe_stop || r.fast.safe_stop) ? "true" : "false",
+                 i + 1 < rows.size() ? "," : "");
+  }
+  std::fprintf(f, "  ]\n}\n");
+  return std::fclose(f) == 0;
+}
+
+bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  const auto cols = GaussCaseResult::columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
+  std::fprintf(f, "\n");
+  for (const auto& row : r.rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) std::fprintf(f, "%s%.9g", i ? "," : "", row[i]);
+    std::fprintf(f, "\n");
+  }
+  return std::fclose(f) == 0;
+}
+
+}  // namespace osftde::sim
