@@ -13,13 +13,38 @@
 
 namespace bench {
 
-enum class Kind { osftde, osf, pseudo_inverse };
+enum class Kind { osftde, osf, pseudo_inverse, gauss_m2, gauss_m1, gauss_identity, gauss_torque_limit };
 
 inline const char* to_string(Kind k) {
   switch (k) {
     case Kind::osftde: return "osftde";
     case Kind::osf: return "osf";
     case Kind::pseudo_inverse: return "pseudo_inverse";
+    case Kind::gauss_m2: return "gauss_m2";
+    case Kind::gauss_m1: return "gauss_m1";
+    case Kind::gauss_identity: return "gauss_identity";
+    case Kind::gauss_torque_limit: return "gauss_torque_limit";
+  }
+  return "?";
+}
+
+constexpr bool is_gauss(Kind k) {
+  return k == Kind::gauss_m2 || k == Kind::gauss_m1 || k == Kind::gauss_identity || k == Kind::gauss_torque_limit;
+}
+
+// Which robot a row is on, and how its joint posture is held.
+enum class Robot { planar, panda };
+enum class Posture {
+  none,                  // tasks only
+  task,                  // JointPostureTask<N> as the lowest priority level
+  null_space_behaviour,  // NullSpacePosture enabled: projected joint PD, no task inertia
+};
+inline const char* to_string(Robot r) { return r == Robot::planar ? "planar" : "panda"; }
+inline const char* to_string(Posture p) {
+  switch (p) {
+    case Posture::none: return "none";
+    case Posture::task: return "task";
+    case Posture::null_space_behaviour: return "null_space_behaviour";
   }
   return "?";
 }
@@ -29,8 +54,14 @@ struct CaseInfo {
   int n = 0;                   // degrees of freedom
   int k = 0;                   // number of tasks
   std::vector<int> task_dims;  // m_1 .. m_k, in priority order
+  Robot robot = Robot::planar;
+  Posture posture = Posture::none;
+  // controller:n:k on the planar chains, controller:panda:k on the Panda; k
+  // gets a 'b' suffix when the null-space posture behaviour is on (e.g.
+  // osftde:panda:2b, gauss_m1:7:1b). --only matches these (harness.cpp).
   std::string label() const {
-    return std::string(to_string(kind)) + ":" + std::to_string(n) + ":" + std::to_string(k);
+    return std::string(to_string(kind)) + ":" + (robot == Robot::panda ? std::string("panda") : std::to_string(n)) +
+           ":" + std::to_string(k) + (posture == Posture::null_space_behaviour ? "b" : "");
   }
 };
 
@@ -70,6 +101,14 @@ using CaseList = std::vector<std::unique_ptr<Case>>;
 // Defined in chain_case.hpp, instantiated once per N in chain_n<N>.cpp.
 template <int N>
 void add_chain_cases(CaseList& out);
+
+// Appends the 8 Gauss-principle cases of the N-link chain (4 metrics x k = 1, 2,
+// null-space posture on). gauss_chain_case.hpp, gauss_chain_n.cpp.
+template <int N>
+void add_gauss_chain_cases(CaseList& out);
+
+// Appends the Panda (7-DOF) cases. panda_case.cpp.
+void add_panda_cases(CaseList& out);
 
 // Sink the benchmark writes every torque into, so no step can be optimised away.
 extern volatile double g_sink;

@@ -24,6 +24,8 @@ class ChainCase final : public Case {
     info_.n = N;
     info_.k = int(sizeof...(Tasks));
     info_.task_dims = {Tasks::dim...};
+    // k = 3 adds JointPostureTask<N>; the Gauss rows have the posture u0 on.
+    info_.posture = is_gauss(K) ? Posture::null_space_behaviour : info_.k == 3 ? Posture::task : Posture::none;
   }
 
   const CaseInfo& info() const override { return info_; }

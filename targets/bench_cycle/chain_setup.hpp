@@ -20,6 +20,7 @@
 #include <Eigen/Cholesky>
 
 #include "bench_case.hpp"
+#include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
@@ -81,6 +82,43 @@ struct ControllerFor<Kind::pseudo_inverse, Model, Tasks...> {
   using type = osftde::PseudoInverseController<Model, Tasks...>;
 };
 
+// The four Gauss-principle metrics are one controller type (the metric is a
+// run-time Config field), so they share one instantiation.
+template <Kind K, typename Model, typename... Tasks>
+struct GaussControllerFor {
+  using type = osftde::GaussController<Model, Tasks...>;
+};
+template <typename Model, typename... Tasks>
+struct ControllerFor<Kind::gauss_m2, Model, Tasks...> : GaussControllerFor<Kind::gauss_m2, Model, Tasks...> {};
+template <typename Model, typename... Tasks>
+struct ControllerFor<Kind::gauss_m1, Model, Tasks...> : GaussControllerFor<Kind::gauss_m1, Model, Tasks...> {};
+template <typename Model, typename... Tasks>
+struct ControllerFor<Kind::gauss_identity, Model, Tasks...> : GaussControllerFor<Kind::gauss_identity, Model, Tasks...> {};
+template <typename Model, typename... Tasks>
+struct ControllerFor<Kind::gauss_torque_limit, Model, Tasks...>
+    : GaussControllerFor<Kind::gauss_torque_limit, Model, Tasks...> {};
+
+constexpr osftde::GaussMetric gauss_metric(Kind k) {
+  switch (k) {
+    case Kind::gauss_m2: return osftde::GaussMetric::inverse_inertia_squared;
+    case Kind::gauss_identity: return osftde::GaussMetric::identity;
+    case Kind::gauss_torque_limit: return osftde::GaussMetric::inverse_torque_limit;
+    default: return osftde::GaussMetric::inverse_inertia;
+  }
+}
+
+// The null-space posture behaviour of the benchmark: PD towards `rest` with
+// K_P0 = 25 /s^2, K_D0 = 10 /s.
+template <typename S, int N>
+osftde::NullSpacePosture<S, N> benchmark_null_space_posture(const osftde::Vec<double, N>& rest) {
+  osftde::NullSpacePosture<S, N> p;
+  p.enabled = true;
+  p.rest = rest.template cast<S>();
+  p.kp.setConstant(S(25.0));
+  p.kv.setConstant(S(10.0));
+  return p;
+}
+
 template <Kind K, typename S, int N, typename... Tasks>
 using ControllerOf = typename ControllerFor<K, osftde::PlanarChain<S, N>, Tasks...>::type;
 
@@ -107,6 +145,14 @@ std::unique_ptr<ControllerOf<K, S, N, Tasks...>> make_controller(const ChainPoin
   } else if constexpr (K == Kind::osf) {
     config.inertia_model = model;
     config.nonlinear_model = model;
+  } else if constexpr (is_gauss(K)) {
+    // Gauss rows: the posture u0 on, towards the benchmark posture. tau_max of
+    // the torque-limit metric: graded 1e9 / (j + 1), so that the metric is not
+    // a multiple of the identity and the clamp still never engages.
+    config.model = model;
+    config.metric = gauss_metric(K);
+    config.posture = benchmark_null_space_posture<S, N>(point.q0);
+    for (int j = 0; j < N; ++j) config.torque_limit(j) = S(1e9 / (j + 1));
   } else {
     config.model = model;
   }
