@@ -33,6 +33,17 @@ foreach(n RANGE 2 12)
   target_link_libraries(bench_cycle_count_${n} PRIVATE osftde::core)
   target_compile_options(bench_cycle_count_${n} PRIVATE ${OSFTDE_WARNINGS} -O0)
   list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_chain_${n}> $<TARGET_OBJECTS:bench_cycle_count_${n}>)
+  # The Gauss-principle rows of the same chain (all four metrics share one
+  # controller type per task stack).
+  add_library(bench_cycle_gauss_${n} OBJECT gauss_chain_n.cpp)
+  target_compile_definitions(bench_cycle_gauss_${n} PRIVATE BENCH_N=${n})
+  target_link_libraries(bench_cycle_gauss_${n} PRIVATE osftde::core)
+  target_compile_options(bench_cycle_gauss_${n} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
+  add_library(bench_cycle_gauss_count_${n} OBJECT gauss_count_n.cpp)
+  target_compile_definitions(bench_cycle_gauss_count_${n} PRIVATE BENCH_N=${n})
+  target_link_libraries(bench_cycle_gauss_count_${n} PRIVATE osftde::core)
+  target_compile_options(bench_cycle_gauss_count_${n} PRIVATE ${OSFTDE_WARNINGS} -O0)
+  list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_gauss_${n}> $<TARGET_OBJECTS:bench_cycle_gauss_count_${n}>)
 endforeach()
 
 add_executable(bench_cycle main.cpp harness.cpp ${bench_chain_objects})
