@@ -46,6 +46,15 @@ foreach(n RANGE 2 12)
   list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_gauss_${n}> $<TARGET_OBJECTS:bench_cycle_gauss_count_${n}>)
 endforeach()
 
+# The Panda (7-DOF) rows: timed double controllers and their counting twins.
+add_library(bench_cycle_panda OBJECT panda_case.cpp)
+target_link_libraries(bench_cycle_panda PRIVATE osftde::core)
+target_compile_options(bench_cycle_panda PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
+add_library(bench_cycle_panda_count OBJECT panda_count.cpp)
+target_link_libraries(bench_cycle_panda_count PRIVATE osftde::core)
+target_compile_options(bench_cycle_panda_count PRIVATE ${OSFTDE_WARNINGS} -O0)
+list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_panda> $<TARGET_OBJECTS:bench_cycle_panda_count>)
+
 add_executable(bench_cycle main.cpp harness.cpp ${bench_chain_objects})
 target_link_libraries(bench_cycle PRIVATE osftde::core)
 target_include_directories(bench_cycle PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
