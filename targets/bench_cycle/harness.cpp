@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include <Eigen/Core>
@@ -44,8 +45,12 @@ void usage(FILE* f) {
                "  --warmup N     steps run before timing (default 5000)\n"
                "  --block N      the controllers of one (n, k) alternate in blocks of N steps (default 1000)\n"
                "  --out DIR      where bench_cycle.json goes (default results)\n"
-               "  --only SPEC    controller:n:k, controller in osftde|osf|pseudo_inverse, '*' = any;\n"
-               "                 repeatable or comma-separated\n"
+               "  --only SPEC    controller:n:k, '*' (or empty) = any field; repeatable or comma-separated.\n"
+               "                 controller: osftde|osf|pseudo_inverse|gauss_m2|gauss_m1|gauss_identity|\n"
+               "                 gauss_torque_limit; n: 2..12 (planar chains) or 'panda' (7-DOF Panda);\n"
+               "                 k: number of tasks, with suffix 'b' = only rows with the null-space posture\n"
+               "                 behaviour (the Gauss rows, and the Panda target row), without it any posture.\n"
+               "                 e.g. osftde:7:3, osftde:panda:2b (Panda target), gauss_m1:*:1, *:panda:*\n"
                "  --callgrind    run each selected configuration for a fixed number of steps with\n"
                "                 callgrind instrumentation on only around the step loop; run under\n"
                "                 valgrind --tool=callgrind --instr-atstart=no (see run_callgrind.sh)\n");
@@ -58,6 +63,32 @@ std::vector<std::string> split(const std::string& s, char sep) {
   while (std::getline(in, cur, sep)) parts.push_back(cur);
   if (!s.empty() && s.back() == sep) parts.emplace_back();
   return parts;
+}
+
+bool known_controller(const std::string& s) {
+  for (Kind k : {Kind::osftde, Kind::osf, Kind::pseudo_inverse, Kind::gauss_m2, Kind::gauss_m1, Kind::gauss_identity,
+                 Kind::gauss_torque_limit})
+    if (s == to_string(k)) return true;
+  return false;
+}
+
+bool any_field(const std::string& s) { return s.empty() || s == "*"; }
+
+bool all_digits(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// The n field: a number (planar chain) or "panda". The k field: a number with
+// an optional 'b' (null-space posture behaviour rows only).
+bool valid_spec(const std::vector<std::string>& f) {
+  if (f.size() != 3) return false;
+  if (!any_field(f[0]) && !known_controller(f[0])) return false;
+  if (!any_field(f[1]) && f[1] != "panda" && !all_digits(f[1])) return false;
+  if (!any_field(f[2])) {
+    const std::string k = f[2].back() == 'b' ? f[2].substr(0, f[2].size() - 1) : f[2];
+    if (!all_digits(k)) return false;
+  }
+  return true;
 }
 
 std::string read_cpu_model() {
@@ -149,12 +180,14 @@ double mean_task_dim(const CaseInfo& info) {
 
 double table2(const CaseInfo& info) {
   const double m = mean_task_dim(info);
+  // Table II counts k prioritised tasks; it has no term for the null-space
+  // posture behaviour, nor for the other controllers.
+  if (info.posture == Posture::null_space_behaviour) return NAN;
   switch (info.kind) {
     case Kind::osf: return table2_osf(info.n, info.k, m);
     case Kind::osftde: return table2_osftde(info.n, info.k, m);
-    case Kind::pseudo_inverse: return NAN;
+    default: return NAN;
   }
-  return NAN;
 }
 
 std::string dims_string(const std::vector<int>& dims) {
@@ -212,10 +245,8 @@ int parse_options(int argc, char** argv, Options& o) {
     } else if (a == "--only") {
       if (i + 1 >= argc) return 1;
       for (const auto& spec : split(argv[++i], ',')) {
-        const auto f = split(spec, ':');
-        if (f.size() != 3 || !(f[0].empty() || f[0] == "*" || f[0] == "osftde" || f[0] == "osf" ||
-                               f[0] == "pseudo_inverse")) {
-          std::fprintf(stderr, "bench_cycle: --only wants controller:n:k, got '%s'\n", spec.c_str());
+        if (!valid_spec(split(spec, ':'))) {
+          std::fprintf(stderr, "bench_cycle: --only wants controller:n:k (see --help), got '%s'\n", spec.c_str());
           return 1;
         }
         o.only.push_back(spec);
@@ -242,10 +273,16 @@ bool selected(const Options& o, const CaseInfo& info) {
   if (o.only.empty()) return true;
   for (const auto& spec : o.only) {
     const auto f = split(spec, ':');
-    auto any = [](const std::string& s) { return s.empty() || s == "*"; };
-    if (!any(f[0]) && f[0] != to_string(info.kind)) continue;
-    if (!any(f[1]) && std::atoi(f[1].c_str()) != info.n) continue;
-    if (!any(f[2]) && std::atoi(f[2].c_str()) != info.k) continue;
+    if (!any_field(f[0]) && f[0] != to_string(info.kind)) continue;
+    if (!any_field(f[1])) {
+      if (f[1] == "panda" ? info.robot != Robot::panda
+                          : info.robot != Robot::planar || std::atoi(f[1].c_str()) != info.n)
+        continue;
+    }
+    if (!any_field(f[2])) {
+      if (f[2].back() == 'b' && info.posture != Posture::null_space_behaviour) continue;
+      if (std::atoi(f[2].c_str()) != info.k) continue;
+    }
     return true;
   }
   return false;
@@ -297,9 +334,11 @@ int run_callgrind(const Options& o, CaseList& cases) {
 int run_benchmark(const Options& o, CaseList& cases) {
   // Group the selected cases by (n, k): the controllers of a group alternate in
   // blocks, so slow drifts of the machine (another process, frequency) hit them alike.
-  std::map<std::pair<int, int>, std::vector<Case*>> groups;
+  // Key: (robot, n, k); the Panda's groups come after the planar chains'.
+  std::map<std::tuple<int, int, int>, std::vector<Case*>> groups;
   for (auto& c : cases) {
-    if (selected(o, c->info())) groups[{c->info().n, c->info().k}].push_back(c.get());
+    const CaseInfo& i = c->info();
+    if (selected(o, i)) groups[{int(i.robot), i.n, i.k}].push_back(c.get());
   }
   if (groups.empty()) {
     std::fprintf(stderr, "bench_cycle: --only selected no configuration\n");
@@ -333,46 +372,100 @@ int run_benchmark(const Options& o, CaseList& cases) {
   }
   const std::string load_after = read_first_line("/proc/loadavg");
 
-  // Table per (n, k).
-  auto find = [&](Kind kind, int n, int k) -> const Result* {
+  // Table per (robot, n, k): the tasks-only / posture-task rows of the three
+  // prioritised controllers, OSF over OSFTDE.
+  auto find = [&](Kind kind, Robot robot, int n, int k, bool behaviour) -> const Result* {
     for (const auto& r : results)
-      if (r.info->kind == kind && r.info->n == n && r.info->k == k) return &r;
+      if (r.info->kind == kind && r.info->robot == robot && r.info->n == n && r.info->k == k &&
+          (r.info->posture == Posture::null_space_behaviour) == behaviour)
+        return &r;
     return nullptr;
   };
-  std::printf("\n%3s %2s %-9s | %22s | %22s | %8s | %7s | %17s %6s | %17s %6s\n", "n", "k", "dims",
+  std::printf("\n%-6s %3s %2s %-9s | %22s | %22s | %8s | %7s | %17s %6s | %17s %6s\n", "robot", "n", "k", "dims",
               "osftde med/p99/max ns", "osf med/p99/max ns", "pinv med", "OSF/TDE", "FLOPs tde/osf", "ratio",
               "TableII tde/osf", "ratio");
   struct RatioRow {
+    Robot robot;
     int n, k;
+    Posture posture;
     double ns, flops, t2;
   };
   std::vector<RatioRow> ratios;
-  for (auto& [key, group] : groups) {
-    const int n = key.first, k = key.second;
-    const Result* tde = find(Kind::osftde, n, k);
-    const Result* osf = find(Kind::osf, n, k);
-    const Result* pinv = find(Kind::pseudo_inverse, n, k);
-    const CaseInfo& info = group.front()->info();
+  auto print_row = [&](Robot robot, int n, int k, bool behaviour) {
+    const Result* tde = find(Kind::osftde, robot, n, k, behaviour);
+    const Result* osf = find(Kind::osf, robot, n, k, behaviour);
+    const Result* pinv = find(Kind::pseudo_inverse, robot, n, k, behaviour);
+    const Result* any = tde ? tde : osf ? osf : pinv;
+    if (!any) return;
     char a[64] = "-", b[64] = "-", c[32] = "-", r[32] = "-", f[48] = "-", fr[16] = "-", t[48] = "-", tr[16] = "-";
     if (tde) std::snprintf(a, sizeof a, "%6.0f/%6.0f/%8.0f", tde->time.median, tde->time.p99, tde->time.max);
     if (osf) std::snprintf(b, sizeof b, "%6.0f/%6.0f/%8.0f", osf->time.median, osf->time.p99, osf->time.max);
     if (pinv) std::snprintf(c, sizeof c, "%8.0f", pinv->time.median);
     if (tde && osf) {
-      const RatioRow row{n, k, osf->time.median / tde->time.median, osf->ops.flops_mean() / tde->ops.flops_mean(),
-                         table2(*osf->info) / table2(*tde->info)};
+      const RatioRow row{robot, n, k, any->info->posture, osf->time.median / tde->time.median,
+                         osf->ops.flops_mean() / tde->ops.flops_mean(), table2(*osf->info) / table2(*tde->info)};
       ratios.push_back(row);
       std::snprintf(r, sizeof r, "%7.2f", row.ns);
       std::snprintf(f, sizeof f, "%8.0f/%8.0f", tde->ops.flops_mean(), osf->ops.flops_mean());
       std::snprintf(fr, sizeof fr, "%6.2f", row.flops);
-      std::snprintf(t, sizeof t, "%8.0f/%8.0f", table2(*tde->info), table2(*osf->info));
-      std::snprintf(tr, sizeof tr, "%6.2f", row.t2);
+      if (std::isfinite(row.t2)) {
+        std::snprintf(t, sizeof t, "%8.0f/%8.0f", table2(*tde->info), table2(*osf->info));
+        std::snprintf(tr, sizeof tr, "%6.2f", row.t2);
+      }
     }
-    std::printf("%3d %2d %-9s | %22s | %22s | %8s | %7s | %17s %6s | %17s %6s\n", n, k,
-                dims_string(info.task_dims).c_str(), a, b, c, r, f, fr, t, tr);
+    std::printf("%-6s %3d %2d%-1s %-8s | %22s | %22s | %8s | %7s | %17s %6s | %17s %6s\n", to_string(robot), n, k,
+                behaviour ? "b" : "", dims_string(any->info->task_dims).c_str(), a, b, c, r, f, fr, t, tr);
+  };
+  for (auto& [key, group] : groups) {
+    const Robot robot = Robot(std::get<0>(key));
+    print_row(robot, std::get<1>(key), std::get<2>(key), false);
+    print_row(robot, std::get<1>(key), std::get<2>(key), true);
   }
   std::printf("(FLOPs: mean per step of the counting-scalar twin over %zu table steps; Table II evaluated with "
-              "m = mean task dimension)\n",
+              "m = mean task dimension; k with 'b': + null-space posture behaviour, no Table II)\n",
               o.count_steps);
+
+  // The Gauss-principle rows (posture u0 on), per (robot, n, k).
+  bool gauss_header = false;
+  for (auto& [key, group] : groups) {
+    const Robot robot = Robot(std::get<0>(key));
+    const int n = std::get<1>(key), k = std::get<2>(key);
+    char cells[4][48];
+    bool any = false;
+    const Kind kinds[4] = {Kind::gauss_m2, Kind::gauss_m1, Kind::gauss_identity, Kind::gauss_torque_limit};
+    const CaseInfo* info = nullptr;
+    for (int i = 0; i < 4; ++i) {
+      const Result* g = find(kinds[i], robot, n, k, true);
+      std::snprintf(cells[i], sizeof cells[i], "-");
+      if (!g) continue;
+      any = true;
+      info = g->info;
+      std::snprintf(cells[i], sizeof cells[i], "%6.0f/%6.0f %8.0f", g->time.median, g->time.p99, g->ops.flops_mean());
+    }
+    if (!any) continue;
+    if (!gauss_header) {
+      std::printf("\nGauss-principle controllers, null-space posture u0 on: median/p99 ns, FLOPs\n");
+      std::printf("%-6s %3s %2s %-6s | %22s | %22s | %22s | %22s\n", "robot", "n", "k", "dims", "gauss_m2",
+                  "gauss_m1", "gauss_identity", "gauss_torque_limit");
+      gauss_header = true;
+    }
+    std::printf("%-6s %3d %2d %-6s | %22s | %22s | %22s | %22s\n", to_string(robot), n, k,
+                dims_string(info->task_dims).c_str(), cells[0], cells[1], cells[2], cells[3]);
+  }
+
+  // The product's target configuration.
+  if (const Result* tde = find(Kind::osftde, Robot::panda, 7, 2, true)) {
+    const Result* osf = find(Kind::osf, Robot::panda, 7, 2, true);
+    std::printf("\npanda osftde pos+ori+null-space posture: median %.0f ns (target <= 1000 ns); osf/osftde = ",
+                tde->time.median);
+    if (osf) {
+      std::printf("%.2f (osf median %.0f ns; FLOPs %.0f / %.0f = %.2f)\n", osf->time.median / tde->time.median,
+                  osf->time.median, osf->ops.flops_mean(), tde->ops.flops_mean(),
+                  osf->ops.flops_mean() / tde->ops.flops_mean());
+    } else {
+      std::printf("n/a (osf:panda:2b not selected)\n");
+    }
+  }
   for (const auto& res : results) {
     if (res.ops.max_torque_difference > 1e-6) {
       std::printf("warning: %s: counting-scalar torque differs from double by %.3g\n", res.info->label().c_str(),
@@ -409,6 +502,16 @@ int run_benchmark(const Options& o, CaseList& cases) {
         "OSFTDE A_bar^-1 = A(q0)^-1; open loop (the measurements do not respond to the torque, so OSFTDE's delayed "
         "force integrates the mismatch and its torque drifts: no effect on cost); torque limit 1e9, see "
         "max_abs_torque per row\",\n";
+  js << "  \"panda\": \"robot = panda: osftde::models::panda<double>() (7 revolute joints, Gaz et al. 2019 inertial "
+        "parameters); k=1: ToolPositionTask (m=3); k=2: + ToolOrientationTask (m=3); k=3: + JointPostureTask<7> "
+        "(m=7, posture = task); posture = null_space_behaviour (label k 2b): position + orientation + "
+        "NullSpacePosture (rest = q_ready, kp = 25, kv = 10), the target configuration; input as on the chains "
+        "around q_ready = (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4); OSFTDE A_bar^-1 = (0.58 A(q_ready))^-1\",\n";
+  js << "  \"gauss\": \"gauss_m2 / gauss_m1 / gauss_identity / gauss_torque_limit: GaussController with metric "
+        "M^-2 (31) / M^-1 (32) / I (33) / diag(1/tau_max); k=1: position, k=2: position + orientation stacked "
+        "into one task (not prioritised); null-space posture u0 on (rest = q0 or q_ready, kp = 25, kv = 10); "
+        "tau_max: planar 1e9/(j+1), Panda 1e7 x (87,87,87,87,12,12,12) (the metric acts through the ratios only; "
+        "the clamp never engages); flops_table2 = null (Table II is for OSF/OSFTDE)\",\n";
   js << "  \"flops_note\": \"flops = mean + - * / per step() of the same controller on a counting scalar over "
         "the table (flops_min/max per step); transcendentals = sqrt + sin + cos + atan2; abs, negation and "
         "comparisons are in ops only; includes the safety guard's allFinite checks (Eigen: x - x, N subtractions "
@@ -421,7 +524,9 @@ int run_benchmark(const Options& o, CaseList& cases) {
   for (std::size_t i = 0; i < results.size(); ++i) {
     const Result& r = results[i];
     const OpStats& s = r.ops;
-    js << "    {\"controller\": \"" << to_string(r.info->kind) << "\", \"n\": " << r.info->n
+    js << "    {\"controller\": \"" << to_string(r.info->kind) << "\", \"robot\": \"" << to_string(r.info->robot)
+       << "\", \"posture\": \"" << to_string(r.info->posture) << "\", \"label\": \"" << r.info->label()
+       << "\", \"n\": " << r.info->n
        << ", \"k\": " << r.info->k << ", \"task_dims\": [" << dims_string(r.info->task_dims) << "]"
        << ", \"median_ns\": " << num(r.time.median) << ", \"p99_ns\": " << num(r.time.p99)
        << ", \"max_ns\": " << num(r.time.max) << ", \"min_ns\": " << num(r.time.min)
@@ -443,7 +548,8 @@ int run_benchmark(const Options& o, CaseList& cases) {
   js << "  \"ratios_osf_over_osftde\": [\n";
   for (std::size_t i = 0; i < ratios.size(); ++i) {
     const auto& q = ratios[i];
-    js << "    {\"n\": " << q.n << ", \"k\": " << q.k << ", \"median_ns\": " << num(q.ns)
+    js << "    {\"robot\": \"" << to_string(q.robot) << "\", \"posture\": \"" << to_string(q.posture)
+       << "\", \"n\": " << q.n << ", \"k\": " << q.k << ", \"median_ns\": " << num(q.ns)
        << ", \"flops\": " << num(q.flops) << ", \"flops_table2\": " << num(q.t2) << "}"
        << (i + 1 < ratios.size() ? "," : "") << "\n";
   }

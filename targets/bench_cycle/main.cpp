@@ -1,8 +1,9 @@
-// bench_cycle: cost of one control step() of OSFTDE, OSF and the pseudo-inverse
-// controller on planar chains of n = 2..12 joints with k = 1..3 tasks: time
-// per step (median, p99, max), FLOPs counted exactly on a counting scalar,
-// beside the OSFTDE paper's Table II. Wiring only; see harness.hpp and
-// chain_case.hpp.
+// bench_cycle: cost of one control step() of OSFTDE, OSF, the pseudo-inverse
+// controller and the Gauss-principle controllers on planar chains of n = 2..12
+// joints with k = 1..3 tasks and on the 7-DOF Panda: time per step (median,
+// p99, max), FLOPs counted exactly on a counting scalar, beside the OSFTDE
+// paper's Table II. Wiring only; see harness.hpp, chain_case.hpp,
+// gauss_chain_n.cpp and panda_case.cpp.
 #include "harness.hpp"
 
 int main(int argc, char** argv) {
@@ -20,5 +21,17 @@ int main(int argc, char** argv) {
   bench::add_chain_cases<10>(cases);
   bench::add_chain_cases<11>(cases);
   bench::add_chain_cases<12>(cases);
+  bench::add_gauss_chain_cases<2>(cases);
+  bench::add_gauss_chain_cases<3>(cases);
+  bench::add_gauss_chain_cases<4>(cases);
+  bench::add_gauss_chain_cases<5>(cases);
+  bench::add_gauss_chain_cases<6>(cases);
+  bench::add_gauss_chain_cases<7>(cases);
+  bench::add_gauss_chain_cases<8>(cases);
+  bench::add_gauss_chain_cases<9>(cases);
+  bench::add_gauss_chain_cases<10>(cases);
+  bench::add_gauss_chain_cases<11>(cases);
+  bench::add_gauss_chain_cases<12>(cases);
+  bench::add_panda_cases(cases);
   return options.callgrind ? bench::run_callgrind(options, cases) : bench::run_benchmark(options, cases);
 }

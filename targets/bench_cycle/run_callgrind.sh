@@ -3,6 +3,7 @@
 #
 #   targets/bench_cycle/run_callgrind.sh BENCH_BINARY [--steps S] [--only controller:n:k ...]
 #   e.g. targets/bench_cycle/run_callgrind.sh build/bench/targets/bench_cycle/bench_cycle --only osftde:7:3
+#        targets/bench_cycle/run_callgrind.sh BENCH_BINARY --only osftde:panda:2b,osf:panda:2b   (Panda target)
 #
 # bench_cycle --callgrind runs each selected configuration 100 steps
 # uninstrumented, then S (default 1000) steps between
@@ -15,7 +16,7 @@
 #   callgrind_annotate --auto=yes OUTDIR/cg.out.1        (per source line; the binary has -g)
 set -eu
 if [ $# -lt 1 ]; then
-  sed -n '2,16p' "$0"
+  sed -n '2,17p' "$0"
   exit 1
 fi
 bin=$1
