@@ -6,6 +6,9 @@ RESULTS_DIR/bench_cycle_fig4.png:
   left:  measured time per step (median, bar from median to p99) for OSF and OSFTDE
   right: FLOPs per step counted on the counting scalar, beside the paper's Table II
          (evaluated with m = mean task dimension, 1.5 for k = 2)
+The curves are the planar chains; the 7-DOF Panda rows of the same k (and, for
+k = 2, the target configuration with the null-space posture behaviour) are
+separate markers at n = 7. The Gauss-principle rows are not plotted.
 
 Run with Debian's interpreter (/usr/bin/python3), which sees python3-matplotlib.
 usage: plot_bench_cycle.py [RESULTS_DIR] [K]
@@ -28,7 +31,11 @@ def main():
     k = int(sys.argv[2]) if len(sys.argv) > 2 else 2
     with open(os.path.join(out, "bench_cycle.json")) as f:
         report = json.load(f)
-    rows = [r for r in report["rows"] if r["k"] == k]
+    all_k = [r for r in report["rows"] if r["k"] == k]
+    # Rows of older reports have no robot/posture fields: planar, tasks only.
+    rows = [r for r in all_k if r.get("robot", "planar") == "planar"
+            and r.get("posture", "none") != "null_space_behaviour"]
+    panda = [r for r in all_k if r.get("robot") == "panda"]
     if not rows:
         sys.exit(f"plot_bench_cycle: no k={k} rows in {out}/bench_cycle.json")
 
@@ -48,6 +55,17 @@ def main():
         if rs[0]["flops_table2"] is not None:
             ax_f.plot(n, [r["flops_table2"] for r in rs], "s--", color=COLORS[c], mfc="none",
                       label=f"{LABELS[c]} Table II (m = {rs[0]['m_table2']:g})")
+
+        for r in panda:
+            if r["controller"] != c:
+                continue
+            behaviour = r.get("posture") == "null_space_behaviour"
+            marker = "D" if behaviour else "*"
+            what = "Panda, + null-space posture" if behaviour else "Panda"
+            ax_t.plot([r["n"]], [r["median_ns"] / 1e3], marker, color=COLORS[c], ms=9, mfc="none" if behaviour else None,
+                      label=f"{LABELS[c]} {what} (m = {r['task_dims']})")
+            ax_f.plot([r["n"]], [r["flops"]], marker, color=COLORS[c], ms=9, mfc="none" if behaviour else None,
+                      label=f"{LABELS[c]} {what} counted")
 
     dims = rows[0]["task_dims"]
     ax_t.set_title(f"measured time of one step(), k = {k} (tasks m = {dims})", fontsize=10)
