@@ -37,15 +37,24 @@ struct TaskStack {
   }
 };
 
-// Task-space position and velocity errors of level I, x_id - x_i and
-// x-dot_id - J_i q-dot.
-template <typename Task, typename Context, typename Level, typename Ref, typename Scalar, int N>
-void task_errors(const Context& ctx, const Level& level, const Ref& ref, const Vec<Scalar, N>& qd,
-                 Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
+// Task-space position and velocity errors of a task with Jacobian J_i,
+// x_id - x_i and x-dot_id - J_i q-dot.
+template <typename Task, typename Context, typename Ref, typename Scalar, int N>
+void task_errors(const Context& ctx, const Mat<Scalar, Task::dim, N>& jacobian, const Ref& ref,
+                 const Vec<Scalar, N>& qd, Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
                  Vec<Scalar, Task::dim>& velocity_error) {
   position_error = Task::error(ref.position, Task::value(ctx));
-  velocity.noalias() = level.jacobian * qd;
+  velocity.noalias() = jacobian * qd;
   velocity_error = ref.velocity - velocity;
+}
+
+// The same for level I of a hierarchy.
+template <typename Task, typename Context, typename Ref, typename Scalar, int N>
+void task_errors(const Context& ctx, const TaskLevel<Scalar, N, Task::dim>& level, const Ref& ref,
+                 const Vec<Scalar, N>& qd,
+                 Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
+                 Vec<Scalar, Task::dim>& velocity_error) {
+  task_errors<Task>(ctx, level.jacobian, ref, qd, position_error, velocity, velocity_error);
 }
 
 }  // namespace osftde

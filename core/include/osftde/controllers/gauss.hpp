@@ -21,6 +21,7 @@
 
 #include "osftde/controller_common.hpp"
 #include "osftde/gauss.hpp"
+#include "osftde/task_stack.hpp"
 
 namespace osftde {
 
@@ -112,8 +113,8 @@ class GaussController {
     constexpr int row = offset(I);
     const auto& ref = std::get<I>(refs);
     const Mat<Scalar, M, N> j = Task::jacobian(context_);
-    const Vec<Scalar, M> e = Task::error(ref.position, Task::value(context_));
-    const Vec<Scalar, M> ed = ref.velocity - j * qd;
+    Vec<Scalar, M> e, xd, ed;
+    task_errors<Task>(context_, j, ref, qd, e, xd, ed);
     const Vec<Scalar, M> x_star = position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);
     a.template middleRows<M>(row) = j;
     b.template segment<M>(row) = end_effector_task_b<Scalar, M>(x_star, Task::jdot_qdot(context_));  // (30)
