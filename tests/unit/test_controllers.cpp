@@ -2,6 +2,7 @@
 // simulation, and the defined reaction to bad input.
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <Eigen/LU>
@@ -182,6 +183,35 @@ TEST(Controllers, NonFiniteMeasurementLatchesSafeTorqueOff) {
   exercise(osftde);
   exercise(osf);
   exercise(pinv);
+}
+
+// A controller model whose inertia is not positive definite (here: negative
+// link masses and inertias, e.g. a sign error in a parameter file) cannot be
+// inverted: the model-based controllers latch fault_invalid_model with zero
+// torque instead of commanding the garbage a failed factorisation leaves.
+TEST(Controllers, ModelInertiaThatIsNotPositiveDefiniteIsAFault) {
+  const Arm3 arm = paper_3dof_arm<double>();
+  Arm3 broken = arm;
+  for (int i = 0; i < 3; ++i) {
+    broken.mass[i] = -broken.mass[i];
+    broken.inertia[i] = -broken.inertia[i];
+  }
+  Osf3 osf({broken, broken, {}, Vec<double, 3>::Constant(50.0)});
+  Pinv3 pinv({broken, {}, Vec<double, 3>::Constant(50.0)});
+  JointMeasurement<double, 3> m;
+  m.q = kPosture;
+  Osf3::References refs;
+  auto exercise = [&](auto& ctrl) {
+    const auto out = ctrl.step(m, refs);
+    CHECK(out.status == StepStatus::fault_invalid_model);
+    CHECK(is_fault(out.status));
+    CHECK(out.torque.isZero(0.0));
+    CHECK(ctrl.faulted());
+    CHECK(ctrl.step(m, refs).status == StepStatus::fault_invalid_model);  // latched
+  };
+  exercise(osf);
+  exercise(pinv);
+  CHECK(std::string(to_string(StepStatus::fault_invalid_model)) == "fault_invalid_model");
 }
 
 TEST(Controllers, NonFiniteReferenceIsAFault) {

@@ -500,6 +500,22 @@ TEST(GaussController, NonFiniteMeasurementLatchesZeroTorque) {
   CHECK_FALSE(is_fault(g.step(m, {}).status));
 }
 
+TEST(GaussController, ModelInertiaThatIsNotPositiveDefiniteIsAFault) {
+  PandaGauss::Config c;
+  c.model = models::panda<double>();
+  for (int i = 0; i < 7; ++i) {
+    c.model.mass[std::size_t(i)] = -c.model.mass[std::size_t(i)];
+    c.model.inertia[std::size_t(i)] = -c.model.inertia[std::size_t(i)];
+  }
+  PandaGauss g(c);
+  JointMeasurement<double, 7> m;
+  m.q << 0, -0.3, 0, -2.0, 0, 1.8, 0.8;
+  const auto out = g.step(m, {});
+  CHECK_TRUE(out.status == StepStatus::fault_invalid_model);
+  CHECK_TRUE(out.torque.isZero(0.0));
+  CHECK_TRUE(g.faulted());
+}
+
 // OSFTDE's null-space posture acts only in the residual null space of the
 // tasks with respect to A_bar: J A_bar^-1 (Gamma_with - Gamma_without) = 0.
 TEST(GaussController, OsftdePostureBehaviourStaysInTheTaskNullSpace) {

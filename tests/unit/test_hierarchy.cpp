@@ -85,6 +85,29 @@ TEST(Hierarchy, ProjectorsAreIdempotentAndDynamicallyConsistent) {
   CHECK(std::abs(residual.trace() - 1.0) < 1e-9);
 }
 
+// With every task of full rank jointly, the null space left by the whole
+// hierarchy is that of the stacked Jacobian J, and the dynamically consistent
+// projector onto it is the closed form I - A^-1 J^T (J A^-1 J^T)^-1 J.
+TEST(Hierarchy, ResidualProjectorEqualsStackedClosedForm) {
+  std::mt19937 rng(35);
+  const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    H3 h;
+    load_random_tasks(rng, h, m);
+    const Mat<double, N, N> a_inv = random_spd<N>(rng, 0.1).inverse();
+    h.update(a_inv);
+    Mat<double, 5, N> j;
+    j << h.level<0>().jacobian, h.level<1>().jacobian, h.level<2>().jacobian;
+    const Mat<double, N, N> closed =
+        Mat<double, N, N>::Identity() - a_inv * j.transpose() * (j * a_inv * j.transpose()).inverse() * j;
+    const Mat<double, N, N> residual = h.residual_null_space_projector();
+    CHECK(max_abs_diff(residual, closed) < 1e-8);
+    // The control path's matrix-free N^T f.
+    const Vec<double, N> f = random_vec<N>(rng, -10.0, 10.0);
+    CHECK(max_abs_diff(h.residual_null_space_projector_transpose_times(f), closed.transpose() * f) < 1e-7);
+  }
+}
+
 TEST(Hierarchy, IdentityMetricGivesMoorePenroseProjector) {
   std::mt19937 rng(33);
   const auto m = uniform_rod_chain<double, N>(0.3, 1.0);

@@ -193,3 +193,30 @@ TEST(Spatial, OrientationErrorIsTheRotationBetweenFrames) {
   CHECK(max_abs_diff(rotation_from_vector(e) * rotation_from_vector(a), rotation_from_vector(d)) < 1e-12);
   CHECK(max_abs_diff(ToolOrientationTask::error(a, a), Vec3<double>::Zero()) < 1e-12);
 }
+
+// The controllers take the orientation error from the context's rotation
+// matrix (error_at, through task_errors); it must be the same rotation, and
+// satisfy exp(e) R = R_d, at postures and references all over SO(3).
+TEST(Spatial, OrientationErrorFromTheContextEqualsTheVectorForm) {
+  std::mt19937 rng(77);
+  const auto model = models::panda<double>();
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    SpatialTaskContext<double, 7> c;
+    const Vec<double, 7> q = osftde::test::random_vec<7>(rng, -2.5, 2.5);
+    update_task_context(model, q, Vec<double, 7>::Zero().eval(), false, c);
+    Vec3<double> d(u(rng), u(rng), u(rng));
+    d *= 3.0 * std::abs(u(rng)) / d.norm();  // angles up to 3 rad
+    const Vec3<double> from_context = ToolOrientationTask::error_at(d, c);
+    const Vec3<double> from_vectors = ToolOrientationTask::error(d, ToolOrientationTask::value(c));
+    CHECK(max_abs_diff(rotation_from_vector(from_context) * c.kin.tool_rotation, rotation_from_vector(d)) < 1e-12);
+    if (from_context.norm() < 3.0)  // away from the +-pi ambiguity of the log
+      CHECK(max_abs_diff(from_context, from_vectors) < 1e-9);
+    // What the controllers call:
+    TaskReference<double, 3> ref;
+    ref.position = d;
+    Vec<double, 3> e, xd, ed;
+    task_errors<ToolOrientationTask>(c, c.jacobian.bottomRows<3>().eval(), ref, Vec<double, 7>::Zero().eval(), e, xd, ed);
+    CHECK(max_abs_diff(e, from_context) == 0.0);
+  }
+}

@@ -42,11 +42,12 @@ enum class StepStatus : std::uint8_t {
   fault_invalid_measurement,  // NaN/inf in q or q-dot: zero torque, latched
   fault_invalid_reference,    // NaN/inf in a task reference: zero torque, latched
   fault_non_finite_torque,    // the law produced NaN/inf: zero torque, latched
+  fault_invalid_model,        // the controller's model inertia is not positive definite: zero torque, latched
 };
 
 inline bool is_fault(StepStatus s) {
   return s == StepStatus::fault_invalid_measurement || s == StepStatus::fault_invalid_reference ||
-         s == StepStatus::fault_non_finite_torque;
+         s == StepStatus::fault_non_finite_torque || s == StepStatus::fault_invalid_model;
 }
 
 inline const char* to_string(StepStatus s) {
@@ -57,6 +58,7 @@ inline const char* to_string(StepStatus s) {
     case StepStatus::fault_invalid_measurement: return "fault_invalid_measurement";
     case StepStatus::fault_invalid_reference: return "fault_invalid_reference";
     case StepStatus::fault_non_finite_torque: return "fault_non_finite_torque";
+    case StepStatus::fault_invalid_model: return "fault_invalid_model";
   }
   return "unknown";
 }
@@ -82,7 +84,7 @@ struct NullSpacePosture {
   Vec<Scalar, N> acceleration(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) const {
     return kp.cwiseProduct(rest - q) - kv.cwiseProduct(qd);
   }
-  bool finite() const { return rest.allFinite() && kp.allFinite() && kv.allFinite(); }
+  bool finite() const { return all_finite(rest) && all_finite(kp) && all_finite(kv); }
 };
 
 template <typename Scalar, typename... Tasks>
@@ -94,8 +96,8 @@ using TaskGains = std::tuple<PositionGains<Scalar, Tasks::dim>...>;
 template <typename Scalar, typename... Tasks>
 bool references_finite(const TaskReferences<Scalar, Tasks...>& refs) {
   bool ok = true;
-  std::apply([&](const auto&... r) { ((ok = ok && r.position.allFinite() && r.velocity.allFinite() &&
-                                            r.acceleration.allFinite()), ...); },
+  std::apply([&](const auto&... r) { ((ok = ok && all_finite(r.position) && all_finite(r.velocity) &&
+                                            all_finite(r.acceleration)), ...); },
              refs);
   return ok;
 }
@@ -117,7 +119,7 @@ class SafetyGuard {
   bool admit(const JointMeasurement<Scalar, N>& m, const Refs& refs, RefsFinite refs_finite,
              StepOutput<Scalar, N>& out) {
     if (!faulted()) {
-      if (!m.q.allFinite() || !m.qd.allFinite()) {
+      if (!all_finite(m.q) || !all_finite(m.qd)) {
         fault_ = StepStatus::fault_invalid_measurement;
       } else if (!refs_finite(refs)) {
         fault_ = StepStatus::fault_invalid_reference;
@@ -131,9 +133,16 @@ class SafetyGuard {
     return true;
   }
 
+  // Latch a fault found inside the law (e.g. fault_invalid_model); zero torque.
+  void trip(StepStatus fault, StepOutput<Scalar, N>& out) {
+    fault_ = fault;
+    out.torque.setZero();
+    out.status = fault_;
+  }
+
   // Check and clamp the law's result. Returns false on a fault.
   bool finish(const Vec<Scalar, N>& tau, bool singular, StepOutput<Scalar, N>& out) {
-    if (!tau.allFinite()) {
+    if (!all_finite(tau)) {
       fault_ = StepStatus::fault_non_finite_torque;
       out.torque.setZero();
       out.status = fault_;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -15,6 +16,49 @@ template <typename Scalar>
 inline Scalar default_rank_threshold() {
   using std::sqrt;
   return sqrt(Eigen::NumTraits<Scalar>::epsilon());
+}
+
+// Inverse of a symmetric positive definite A = L L^T from its Cholesky factor
+// (L in the lower triangle of `factor`, as Eigen::LLT::matrixLLT() holds it):
+// A^-1 = L^-T L^-1, with L^-1 by forward substitution. Fixed-size loops that
+// the compiler unrolls; Eigen's llt.solveInPlace(Identity) runs its blocked
+// triangular solver instead, several times the instructions at these sizes
+// (bench_cycle's callgrind mode). The result is exactly symmetric.
+template <typename Scalar, int M>
+void inverse_from_cholesky_factor(const Mat<Scalar, M, M>& factor, Mat<Scalar, M, M>& a_inv) {
+  Mat<Scalar, M, M> w;  // W = L^-1, lower triangular; column j solves L w_j = e_j
+  for (int j = 0; j < M; ++j) {
+    w(j, j) = Scalar(1) / factor(j, j);
+    for (int i = j + 1; i < M; ++i) {
+      Scalar s = Scalar(0);
+      for (int k = j; k < i; ++k) s += factor(i, k) * w(k, j);
+      w(i, j) = -s / factor(i, i);
+    }
+  }
+  // A^-1 = W^T W: (A^-1)_ij = sum_{k >= max(i, j)} w_ki w_kj.
+  for (int j = 0; j < M; ++j) {
+    for (int i = j; i < M; ++i) {
+      Scalar s = Scalar(0);
+      for (int k = i; k < M; ++k) s += w(k, i) * w(k, j);
+      a_inv(i, j) = s;
+      a_inv(j, i) = s;
+    }
+  }
+}
+
+// Inverse of a matrix that must be symmetric positive definite (an inertia).
+// Returns false, and fills a_inv with NaN so that a torque computed from it is
+// caught by SafetyGuard as non-finite (latched zero torque), when the Cholesky
+// factorisation fails: a model whose inertia is not positive definite.
+template <typename Scalar, int M>
+bool spd_inverse(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>& a_inv) {
+  const Eigen::LLT<Mat<Scalar, M, M>> llt(a);
+  if (llt.info() != Eigen::Success || !all_finite(llt.matrixLLT().diagonal())) {
+    a_inv.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    return false;
+  }
+  inverse_from_cholesky_factor<Scalar, M>(llt.matrixLLT(), a_inv);
+  return true;
 }
 
 // Inverse of a symmetric positive semi-definite matrix that is robust to rank
@@ -44,8 +88,7 @@ int spd_inverse_or_pseudo_inverse(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>&
     const Scalar max_pivot = d.maxCoeff();
     // Pivots are square roots of the Schur complements.
     if (min_pivot * min_pivot > cutoff && min_pivot * min_pivot > relative_threshold * max_pivot * max_pivot) {
-      a_inv.setIdentity();
-      llt.solveInPlace(a_inv);
+      inverse_from_cholesky_factor<Scalar, M>(llt.matrixLLT(), a_inv);
       return 0;
     }
   }
@@ -91,7 +134,7 @@ template <typename Scalar, int P>
 int damped_gram_inverse(const Mat<Scalar, P, P>& gram, Mat<Scalar, P, P>& gram_inv,
                         const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
   const Scalar trace = gram.trace();
-  if (!gram.allFinite() || !(trace > Scalar(0))) {  // NaN/inf, or A = 0
+  if (!all_finite(gram) || !(trace > Scalar(0))) {  // NaN/inf, or A = 0
     gram_inv.setZero();
     return P;
   }
@@ -100,8 +143,7 @@ int damped_gram_inverse(const Mat<Scalar, P, P>& gram, Mat<Scalar, P, P>& gram_i
   const Scalar eps_squared = eps_relative_squared > eps_absolute_squared ? eps_relative_squared : eps_absolute_squared;
   Eigen::LLT<Mat<Scalar, P, P>> llt(gram);
   if (llt.info() == Eigen::Success) {
-    gram_inv.setIdentity();
-    llt.solveInPlace(gram_inv);
+    inverse_from_cholesky_factor<Scalar, P>(llt.matrixLLT(), gram_inv);
     const Scalar inverse_trace = gram_inv.trace();
     if (inverse_trace > Scalar(0) && Scalar(1) >= eps_squared * inverse_trace) return 0;
   }
@@ -128,7 +170,7 @@ template <typename Scalar, int R, int C>
 int damped_pseudo_inverse(const Mat<Scalar, R, C>& a, Mat<Scalar, C, R>& a_pinv,
                           const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
   constexpr int P = R < C ? R : C;
-  if (!a.allFinite()) {  // NaN/inf: a zero result (not A^T 0, which would carry the NaN)
+  if (!all_finite(a)) {  // NaN/inf: a zero result (not A^T 0, which would carry the NaN)
     a_pinv.setZero();
     return P;
   }

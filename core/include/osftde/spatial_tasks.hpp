@@ -80,6 +80,14 @@ struct ToolOrientationTask {
     const Mat3<Scalar> e = rotation_from_vector(desired) * rotation_from_vector(actual).transpose();
     return rotation_vector(e);
   }
+  // The same error with R taken from the context (what the controllers call,
+  // task_stack.hpp): one exp and one log per step instead of value()'s log and
+  // error()'s two exps.
+  template <typename Scalar, int N>
+  static Vec<Scalar, 3> error_at(const Vec<Scalar, 3>& desired, const SpatialTaskContext<Scalar, N>& c) {
+    const Mat3<Scalar> e = rotation_from_vector(desired) * c.kin.tool_rotation.transpose();
+    return rotation_vector(e);
+  }
 };
 
 }  // namespace osftde

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <tuple>
+#include <type_traits>
 #include <utility>
 
 #include "osftde/linalg.hpp"
@@ -41,8 +42,27 @@ class TaskHierarchy {
   template <int I>
   const auto& level() const { return std::get<I>(levels_); }
 
-  // Projector into the null space left by all k tasks, N_prev(k+1).
-  const Mat<Scalar, N, N>& residual_null_space_projector() const { return residual_; }
+  // Projector into the null space left by all k tasks, N_prev(k+1) = N_prev(k) -
+  // J_k|prev(k)^{A+} J_k|prev(k). Formed on request (checks, tests); update()
+  // does not form it, the control path applies its transpose to a vector below.
+  Mat<Scalar, N, N> residual_null_space_projector() const {
+    const auto& last = std::get<levels - 1>(levels_);
+    Mat<Scalar, N, N> residual = last.null_space_projector;
+    residual.noalias() -= last.dynamically_consistent_inverse * last.task_consistent_jacobian;
+    return residual;
+  }
+
+  // N_prev(k+1)^T f = f - sum_i J_i|prev(i)^T (J_i|prev(i)^{A+ T} f), by (8)
+  // unrolled: 4 sum_i m_i N multiply-adds instead of the N x N product.
+  Vec<Scalar, N> residual_null_space_projector_transpose_times(const Vec<Scalar, N>& f) const {
+    Vec<Scalar, N> out = f;
+    for_each_level([&](const auto& level, auto) {
+      using LevelVec = Vec<Scalar, std::decay_t<decltype(level)>::dim>;
+      const LevelVec g = level.dynamically_consistent_inverse.transpose() * f;
+      out.noalias() -= level.task_consistent_jacobian.transpose() * g;
+    });
+    return out;
+  }
 
   // Set every J_i first (level<I>().jacobian), then call update with the
   // inverse inertia of the metric. Computes, in priority order:
@@ -50,8 +70,8 @@ class TaskHierarchy {
   //   Lambda_i|prev(i) = [J_i|prev(i) A^-1 J_i|prev(i)^T]^-1            (12)
   //   J_i|prev(i)^{A+} = A^-1 J_i|prev(i)^T Lambda_i|prev(i)            (14)
   //   N_prev(i+1) = N_prev(i) - J_i|prev(i)^{A+} J_i|prev(i)             (8)
+  // (N_prev(k+1), after the last level, only on request: see above.)
   void update(const Mat<Scalar, N, N>& inertia_inverse) {
-    residual_.setIdentity();
     update_levels(inertia_inverse, std::make_index_sequence<sizeof...(Dims)>{});
   }
 
@@ -77,13 +97,17 @@ class TaskHierarchy {
 
   template <std::size_t... I>
   void update_levels(const Mat<Scalar, N, N>& inertia_inverse, std::index_sequence<I...>) {
-    (update_level(std::get<I>(levels_), inertia_inverse), ...);
+    (update_level<I>(std::get<I>(levels_), inertia_inverse), ...);
   }
 
-  template <int M>
+  template <std::size_t I, int M>
   void update_level(TaskLevel<Scalar, N, M>& t, const Mat<Scalar, N, N>& inertia_inverse) {
-    t.null_space_projector = residual_;
-    t.task_consistent_jacobian.noalias() = t.jacobian * residual_;
+    if constexpr (I == 0) {  // N_prev(1) = I: its projector keeps its initial identity
+      t.task_consistent_jacobian = t.jacobian;
+    } else {
+      t.null_space_projector = residual_;
+      t.task_consistent_jacobian.noalias() = t.jacobian * residual_;
+    }
     const Mat<Scalar, N, M> ainv_jt = inertia_inverse * t.task_consistent_jacobian.transpose();
     const Mat<Scalar, M, M> lambda_inverse = t.task_consistent_jacobian * ainv_jt;
     // Scale of J A^-1 J^T before projection, so that a task the higher ones
@@ -91,11 +115,14 @@ class TaskHierarchy {
     const Scalar reference = t.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
     t.dropped_directions = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, t.task_inertia, reference);
     t.dynamically_consistent_inverse.noalias() = ainv_jt * t.task_inertia;
-    residual_.noalias() -= t.dynamically_consistent_inverse * t.task_consistent_jacobian;
+    if constexpr (I + 1 < sizeof...(Dims)) {  // N_prev(i+1), for the next level
+      if constexpr (I == 0) residual_.setIdentity();
+      residual_.noalias() -= t.dynamically_consistent_inverse * t.task_consistent_jacobian;
+    }
   }
 
   Levels levels_{};
-  Mat<Scalar, N, N> residual_ = Mat<Scalar, N, N>::Identity();
+  Mat<Scalar, N, N> residual_ = Mat<Scalar, N, N>::Identity();  // N_prev(i+1) while updating
 };
 
 }  // namespace osftde

@@ -5,6 +5,7 @@
 
 #include <tuple>
 #include <type_traits>
+#include <utility>
 
 #include "osftde/controller_common.hpp"
 #include "osftde/task_hierarchy.hpp"
@@ -37,13 +38,27 @@ struct TaskStack {
   }
 };
 
+// A task may compute its position error straight from the context,
+// Task::error_at(desired, ctx) (ToolOrientationTask does, to skip a rotation
+// round trip); otherwise it is Task::error(desired, Task::value(ctx)).
+template <typename Task, typename Context, typename Desired, typename = void>
+struct has_error_at : std::false_type {};
+template <typename Task, typename Context, typename Desired>
+struct has_error_at<Task, Context, Desired,
+                    std::void_t<decltype(Task::error_at(std::declval<const Desired&>(), std::declval<const Context&>()))>>
+    : std::true_type {};
+
 // Task-space position and velocity errors of a task with Jacobian J_i,
 // x_id - x_i and x-dot_id - J_i q-dot.
 template <typename Task, typename Context, typename Ref, typename Scalar, int N>
 void task_errors(const Context& ctx, const Mat<Scalar, Task::dim, N>& jacobian, const Ref& ref,
                  const Vec<Scalar, N>& qd, Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
                  Vec<Scalar, Task::dim>& velocity_error) {
-  position_error = Task::error(ref.position, Task::value(ctx));
+  if constexpr (has_error_at<Task, Context, decltype(ref.position)>::value) {
+    position_error = Task::error_at(ref.position, ctx);
+  } else {
+    position_error = Task::error(ref.position, Task::value(ctx));
+  }
   velocity.noalias() = jacobian * qd;
   velocity_error = ref.velocity - velocity;
 }

@@ -15,10 +15,16 @@ using Mat = Eigen::Matrix<Scalar, Rows, Cols>;
 template <typename Scalar>
 using Vec2 = Vec<Scalar, 2>;
 
-// True when every coefficient is finite (no NaN, no infinity).
+// True when every coefficient is finite (no NaN, no infinity). x * 0 is 0 for
+// a finite x and NaN for NaN or +-inf, so the sum is 0 exactly when all are
+// finite (no overflow, unlike summing x itself). Branch-free and vectorised:
+// Eigen's allFinite() compares x - x with itself coefficient by coefficient
+// through an unrolled chain of branches, several times the instructions on the
+// control path's small vectors. (Like allFinite(), wrong under -ffast-math.)
 template <typename Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) {
-  return m.allFinite();
+  using Scalar = typename Derived::Scalar;
+  return (m.array() * Scalar(0)).sum() == Scalar(0);
 }
 
 }  // namespace osftde

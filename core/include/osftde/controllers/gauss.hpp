@@ -61,8 +61,11 @@ class GaussController {
     stack_tasks(m.qd, refs, a, b, std::index_sequence_for<Tasks...>{});
 
     const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, context_.kin);  // M(q)
-    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
-    inertia.llt().solveInPlace(inertia_inverse);
+    Mat<Scalar, N, N> inertia_inverse;
+    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+      guard_.trip(StepStatus::fault_invalid_model, out);
+      return out;
+    }
     const Vec<Scalar, N> c_plus_g = nonlinear_effects(config_.model, context_.kin, m.qd);  // C + G = -F
     Vec<Scalar, N> u0 = Vec<Scalar, N>::Zero();
     if (config_.posture.enabled) u0 = inertia * config_.posture.acceleration(m.q, m.qd);  // Sec. IV

@@ -53,9 +53,11 @@ class OsfController {
     stack_.load_jacobians();
 
     const Mat<Scalar, N, N> inertia = mass_matrix(config_.inertia_model, stack_.context.kin);  // A_hat(q)
-    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
-    Eigen::LLT<Mat<Scalar, N, N>> llt(inertia);
-    llt.solveInPlace(inertia_inverse);
+    Mat<Scalar, N, N> inertia_inverse;
+    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+      guard_.trip(StepStatus::fault_invalid_model, out);
+      return out;
+    }
     stack_.hierarchy.update(inertia_inverse);
     const Vec<Scalar, N> nonlinear = nonlinear_effects(config_.nonlinear_model, stack_.context.kin, m.qd);  // b + g
 
@@ -82,7 +84,7 @@ class OsfController {
       //   Gamma += N_prev(k+1)^T [A_hat (K_P0 (q_rest - q) - K_D0 q-dot) + b + g]
       // (with one task this is the Gauss law with N = M^-1, eq. 32 of Peters et al.).
       const Vec<Scalar, N> posture_force = inertia * config_.posture.acceleration(m.q, m.qd) + nonlinear;
-      tau.noalias() += stack_.hierarchy.residual_null_space_projector().transpose() * posture_force;
+      tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
     }
     guard_.finish(tau, stack_.any_singular(), out);
     return out;

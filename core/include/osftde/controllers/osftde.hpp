@@ -110,7 +110,8 @@ class OsftdeController {
       if (have_history_) {
         a.noalias() -= (level.jacobian - mem.jacobian) * m.qd * inv_period;  // J-dot_i q-dot by time delay
         force = level.task_inertia * a;                                     // injecting the desired dynamics
-        force += mem.force - mem.lambda_jacobian * joint_acceleration_delayed;  // cancelling the nonlinearities (15)
+        const Vec<Scalar, M> projected_acceleration = mem.task_consistent_jacobian * joint_acceleration_delayed;
+        force += mem.force - mem.task_inertia * projected_acceleration;  // cancelling the nonlinearities (15)
       } else {
         force = level.task_inertia * a;
       }
@@ -118,7 +119,8 @@ class OsftdeController {
       higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
 
       mem.force = force;
-      mem.lambda_jacobian.noalias() = level.task_inertia * level.task_consistent_jacobian;
+      mem.task_inertia = level.task_inertia;
+      mem.task_consistent_jacobian = level.task_consistent_jacobian;
       mem.jacobian = level.jacobian;
     });
     if (config_.posture.enabled) {
@@ -126,9 +128,14 @@ class OsftdeController {
       // H(t) ~ Gamma(t-L) - A_bar q-ddot(t-L) of (2) for its part of the
       // nonlinearities:  Gamma += N_prev(k+1)^T [A_bar (K_P0 (q_rest - q) - K_D0 q-dot) + H].
       // It leaves the tasks' estimates (11) exact: J_i|prev(i) A_bar^-1 N_prev(k+1)^T = 0.
-      Vec<Scalar, N> posture_force = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
-      if (have_history_) posture_force += torque_delayed_ - nominal_inertia_ * joint_acceleration_delayed;
-      tau.noalias() += stack_.hierarchy.residual_null_space_projector().transpose() * posture_force;
+      Vec<Scalar, N> posture_force;
+      if (have_history_) {
+        posture_force.noalias() = nominal_inertia_ * (config_.posture.acceleration(m.q, m.qd) - joint_acceleration_delayed);
+        posture_force += torque_delayed_;
+      } else {
+        posture_force.noalias() = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
+      }
+      tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
     }
     qd_delayed_ = m.qd;
     have_history_ = true;
@@ -140,9 +147,10 @@ class OsftdeController {
  private:
   template <int M>
   struct DelayedTask {
-    Vec<Scalar, M> force = Vec<Scalar, M>::Zero();                       // F_i(t-L)
-    Mat<Scalar, M, N> lambda_jacobian = Mat<Scalar, M, N>::Zero();       // [Lambda_bar_i J_i|prev(i)](t-L)
-    Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();              // J_i(t-L)
+    Vec<Scalar, M> force = Vec<Scalar, M>::Zero();                          // F_i(t-L)
+    Mat<Scalar, M, M> task_inertia = Mat<Scalar, M, M>::Zero();             // Lambda_bar_i(t-L)
+    Mat<Scalar, M, N> task_consistent_jacobian = Mat<Scalar, M, N>::Zero(); // J_i|prev(i)(t-L)
+    Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();                 // J_i(t-L)
   };
 
   Config config_;

@@ -45,9 +45,11 @@ class PseudoInverseController {
     stack_.hierarchy.update(Mat<Scalar, N, N>::Identity());  // kinematic (Moore-Penrose) projectors
 
     const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, stack_.context.kin);
-    Mat<Scalar, N, N> inertia_inverse = Mat<Scalar, N, N>::Identity();
-    Eigen::LLT<Mat<Scalar, N, N>> llt(inertia);
-    llt.solveInPlace(inertia_inverse);
+    Mat<Scalar, N, N> inertia_inverse;
+    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+      guard_.trip(StepStatus::fault_invalid_model, out);
+      return out;
+    }
 
     Vec<Scalar, N> tau = nonlinear_effects(config_.model, stack_.context.kin, m.qd);  // b + g
     bool singular = false;
