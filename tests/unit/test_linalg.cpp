@@ -57,6 +57,28 @@ TEST(Linalg, CholeskyFactorInverseOfAKnownMatrix) {
   CHECK(max_abs_diff(inv, expected) < 1e-16);
 }
 
+TEST(Linalg, CholeskyFactorEqualsEigenLlt) {
+  std::mt19937 rng(93);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Mat<double, 7, 7> a = random_spd<7>(rng, trial < 20 ? 0.1 : 1e-8);
+    Mat<double, 7, 7> l;
+    CHECK_TRUE((cholesky_factor<double, 7>(a, l)));
+    const Mat<double, 7, 7> eigen_l = a.llt().matrixL();
+    CHECK(max_abs_diff(l, eigen_l) < 1e-13 * a.norm());
+    CHECK(max_abs_diff(l * l.transpose(), a) < 1e-14 * a.norm());
+  }
+  Mat<double, 3, 3> lower_only = random_spd<3>(rng, 0.1);
+  Mat<double, 3, 3> l_full, l_lower;
+  CHECK_TRUE((cholesky_factor<double, 3>(lower_only, l_full)));
+  lower_only(0, 2) = std::numeric_limits<double>::quiet_NaN();  // the upper triangle is not read
+  CHECK_TRUE((cholesky_factor<double, 3>(lower_only, l_lower)));
+  CHECK(max_abs_diff(l_full, l_lower) == 0.0);
+  Mat<double, 2, 2> semi;
+  semi << 1, 1, 1, 1;  // rank 1: the second pivot is zero (to round-off)
+  Mat<double, 2, 2> l2;
+  CHECK_FALSE((cholesky_factor<double, 2>(semi, l2)));
+}
+
 TEST(Linalg, SpdInverseRefusesAMatrixThatIsNotPositiveDefinite) {
   Mat<double, 3, 3> a = Mat<double, 3, 3>::Identity();
   a(2, 2) = -1.0;  // indefinite

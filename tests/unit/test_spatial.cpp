@@ -186,6 +186,41 @@ TEST(Spatial, OsfOnPandaRealisesPositionOrientationAndPostureAccelerations) {
   }
 }
 
+// Forward kinematics against the chain of homogeneous transforms written out
+// directly (Eigen::Isometry3d): T_i = T_{i-1} Trans(p_i) R_tree,i Joint_i(q_i).
+// The Panda's joints all take the +z fast path, the mixed chain's the general one.
+template <int N>
+void check_forward_kinematics_against_transforms(const SpatialChain<double, N>& m, unsigned seed) {
+  std::mt19937 rng(seed);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vec<double, N> q = random_vec<N>(rng, -3.0, 3.0);
+    SpatialKinematics<double, N> k;
+    forward_kinematics(m, q, k);
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < N; ++i) {
+      t = t * Eigen::Translation3d(m.tree_translation[i]) * Eigen::Isometry3d(m.tree_rotation[i]);
+      CHECK(max_abs_diff(k.joint_axis[i], t.linear() * m.axis[i]) < 1e-14);
+      if (m.type[i] == JointType::revolute) {
+        t = t * Eigen::AngleAxisd(q(i), m.axis[i]);
+      } else {
+        t = t * Eigen::Translation3d(q(i) * m.axis[i]);
+      }
+      CHECK(max_abs_diff(k.rotation[i], t.linear()) < 1e-14);
+      CHECK(max_abs_diff(k.origin[i], t.translation()) < 1e-14);
+    }
+    t = t * Eigen::Translation3d(m.tool_translation) * Eigen::Isometry3d(m.tool_rotation);
+    CHECK(max_abs_diff(k.tool_rotation, t.linear()) < 1e-14);
+    CHECK(max_abs_diff(k.tool_position, t.translation()) < 1e-14);
+  }
+}
+
+TEST(Spatial, ForwardKinematicsEqualsHomogeneousTransformChain) {
+  const auto panda = models::panda<double>();
+  for (int i = 0; i < 7; ++i) CHECK(panda.axis[std::size_t(i)] == Vec3<double>::UnitZ());  // the fast path is taken
+  check_forward_kinematics_against_transforms(panda, 78);
+  check_forward_kinematics_against_transforms(mixed_chain(), 79);
+}
+
 TEST(Spatial, OrientationErrorIsTheRotationBetweenFrames) {
   const Vec3<double> a(0.3, -0.2, 0.5), d(-0.1, 0.4, 0.2);
   const Vec3<double> e = ToolOrientationTask::error(d, a);

@@ -18,8 +18,33 @@ inline Scalar default_rank_threshold() {
   return sqrt(Eigen::NumTraits<Scalar>::epsilon());
 }
 
+// Cholesky factor of a symmetric A = L L^T (only A's lower triangle is read;
+// L lower triangular, zeros above). Returns false as soon as a pivot is not
+// positive: A is not positive definite, or holds NaN. Fixed-size loops, like
+// the inverse below: Eigen::LLT also computes A's L1 norm (for rcond()) and
+// runs its general unblocked kernel, twice the instructions at m = 3.
+template <typename Scalar, int M>
+bool cholesky_factor(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>& l) {
+  using std::sqrt;
+  for (int j = 0; j < M; ++j) {
+    Scalar pivot = a(j, j);
+    for (int k = 0; k < j; ++k) pivot -= l(j, k) * l(j, k);
+    if (!(pivot > Scalar(0))) return false;
+    const Scalar ljj = sqrt(pivot);
+    const Scalar inv_ljj = Scalar(1) / ljj;
+    l(j, j) = ljj;
+    for (int i = j + 1; i < M; ++i) {
+      Scalar s = a(i, j);
+      for (int k = 0; k < j; ++k) s -= l(i, k) * l(j, k);
+      l(i, j) = s * inv_ljj;
+    }
+    for (int i = 0; i < j; ++i) l(i, j) = Scalar(0);
+  }
+  return true;
+}
+
 // Inverse of a symmetric positive definite A = L L^T from its Cholesky factor
-// (L in the lower triangle of `factor`, as Eigen::LLT::matrixLLT() holds it):
+// (L in the lower triangle of `factor`, as cholesky_factor leaves it):
 // A^-1 = L^-T L^-1, with L^-1 by forward substitution. Fixed-size loops that
 // the compiler unrolls; Eigen's llt.solveInPlace(Identity) runs its blocked
 // triangular solver instead, several times the instructions at these sizes
@@ -52,12 +77,12 @@ void inverse_from_cholesky_factor(const Mat<Scalar, M, M>& factor, Mat<Scalar, M
 // factorisation fails: a model whose inertia is not positive definite.
 template <typename Scalar, int M>
 bool spd_inverse(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>& a_inv) {
-  const Eigen::LLT<Mat<Scalar, M, M>> llt(a);
-  if (llt.info() != Eigen::Success || !all_finite(llt.matrixLLT().diagonal())) {
+  Mat<Scalar, M, M> l;
+  if (!cholesky_factor<Scalar, M>(a, l) || !all_finite(l.diagonal())) {
     a_inv.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     return false;
   }
-  inverse_from_cholesky_factor<Scalar, M>(llt.matrixLLT(), a_inv);
+  inverse_from_cholesky_factor<Scalar, M>(l, a_inv);
   return true;
 }
 
@@ -81,14 +106,14 @@ int spd_inverse_or_pseudo_inverse(const Mat<Scalar, M, M>& a, Mat<Scalar, M, M>&
     a_inv.setZero();
     return M;
   }
-  Eigen::LLT<Mat<Scalar, M, M>> llt(a);
-  if (llt.info() == Eigen::Success) {
-    const auto d = llt.matrixLLT().diagonal();
+  Mat<Scalar, M, M> l;
+  if (cholesky_factor<Scalar, M>(a, l)) {
+    const auto d = l.diagonal();
     const Scalar min_pivot = d.minCoeff();
     const Scalar max_pivot = d.maxCoeff();
     // Pivots are square roots of the Schur complements.
     if (min_pivot * min_pivot > cutoff && min_pivot * min_pivot > relative_threshold * max_pivot * max_pivot) {
-      inverse_from_cholesky_factor<Scalar, M>(llt.matrixLLT(), a_inv);
+      inverse_from_cholesky_factor<Scalar, M>(l, a_inv);
       return 0;
     }
   }
@@ -141,9 +166,9 @@ int damped_gram_inverse(const Mat<Scalar, P, P>& gram, Mat<Scalar, P, P>& gram_i
   const Scalar eps_relative_squared = settings.relative_threshold * settings.relative_threshold * trace;
   const Scalar eps_absolute_squared = settings.absolute_threshold * settings.absolute_threshold;
   const Scalar eps_squared = eps_relative_squared > eps_absolute_squared ? eps_relative_squared : eps_absolute_squared;
-  Eigen::LLT<Mat<Scalar, P, P>> llt(gram);
-  if (llt.info() == Eigen::Success) {
-    inverse_from_cholesky_factor<Scalar, P>(llt.matrixLLT(), gram_inv);
+  Mat<Scalar, P, P> l;
+  if (cholesky_factor<Scalar, P>(gram, l)) {
+    inverse_from_cholesky_factor<Scalar, P>(l, gram_inv);
     const Scalar inverse_trace = gram_inv.trace();
     if (inverse_trace > Scalar(0) && Scalar(1) >= eps_squared * inverse_trace) return 0;
   }

@@ -63,15 +63,34 @@ struct SpatialKinematics {
   }
 };
 
+namespace detail {
+template <typename Scalar>
+bool is_unit_z(const Vec3<Scalar>& a) {
+  return a(0) == Scalar(0) && a(1) == Scalar(0) && a(2) == Scalar(1);
+}
+}  // namespace detail
+
+// Forward kinematics. A joint axis along +z of its joint frame (modified DH,
+// and most URDFs) takes a fast path: R Rot_z(theta) only mixes R's first two
+// columns, and the world axis is R's third column (12 multiplications instead
+// of the 45 of the general Rodrigues rotation and its product).
 template <typename Scalar, int N>
 void forward_kinematics(const SpatialChain<Scalar, N>& m, const Vec<Scalar, N>& q, SpatialKinematics<Scalar, N>& k) {
+  using std::cos;
+  using std::sin;
   Mat3<Scalar> r = Mat3<Scalar>::Identity();
   Vec3<Scalar> p = Vec3<Scalar>::Zero();
   for (int i = 0; i < N; ++i) {
     const Mat3<Scalar> r_joint_frame = r * m.tree_rotation[i];
     Vec3<Scalar> o = p + r * m.tree_translation[i];
-    const Vec3<Scalar> z = r_joint_frame * m.axis[i];
-    if (m.type[i] == JointType::revolute) {
+    const bool along_z = detail::is_unit_z(m.axis[i]);
+    const Vec3<Scalar> z = along_z ? Vec3<Scalar>(r_joint_frame.col(2)) : Vec3<Scalar>(r_joint_frame * m.axis[i]);
+    if (m.type[i] == JointType::revolute && along_z) {
+      const Scalar c = cos(q(i)), s = sin(q(i));
+      r.col(0) = c * r_joint_frame.col(0) + s * r_joint_frame.col(1);
+      r.col(1) = c * r_joint_frame.col(1) - s * r_joint_frame.col(0);
+      r.col(2) = r_joint_frame.col(2);
+    } else if (m.type[i] == JointType::revolute) {
       r = r_joint_frame * Eigen::AngleAxis<Scalar>(q(i), m.axis[i]).toRotationMatrix();
     } else {
       r = r_joint_frame;
