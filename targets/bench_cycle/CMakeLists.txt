@@ -55,10 +55,41 @@ target_link_libraries(bench_cycle_panda_count PRIVATE osftde::core)
 target_compile_options(bench_cycle_panda_count PRIVATE ${OSFTDE_WARNINGS} -O0)
 list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_panda> $<TARGET_OBJECTS:bench_cycle_panda_count>)
 
+# The osf_dart rows (dart_*.cpp): the OSF law on DART, the general-purpose
+# dynamics library a user might otherwise pick (Debian: libdart-dev), so the
+# benchmark shows what the fixed-size kernels buy. Optional: built only when
+# DART is found, never needed by the tests or the firmware. bench_cycle_dart's
+# translation units are the only ones that include DART (main.cpp sees only
+# OSFTDE_BENCH_HAVE_DART). DART's headers are in /usr/include, a system include
+# directory, so they compile under the same warning set (${OSFTDE_WARNINGS},
+# -Werror) without warnings of theirs; nothing is relaxed for these files.
+find_package(DART 6.12 CONFIG QUIET COMPONENTS dart)
+# DART's config (DARTFindBoost.cmake) calls add_definitions(-DBOOST_TEST_DYN_LINK)
+# for the whole directory: take it back, so that finding DART does not change
+# the flags (and force a rebuild) of every other bench translation unit.
+remove_definitions(-DBOOST_TEST_DYN_LINK)
+if(DART_FOUND AND TARGET dart)
+  message(STATUS "bench_cycle: DART ${DART_VERSION} found: building the osf_dart rows")
+  add_library(bench_cycle_dart OBJECT dart_panda.cpp dart_osf.cpp dart_panda_case.cpp)
+  target_link_libraries(bench_cycle_dart PRIVATE osftde::core dart)
+  target_compile_options(bench_cycle_dart PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
+  list(APPEND bench_chain_objects $<TARGET_OBJECTS:bench_cycle_dart>)
+  set(bench_have_dart ON)
+else()
+  message(STATUS "bench_cycle: DART >= 6.12 not found: no osf_dart rows (apt-get install libdart-dev, then reconfigure)")
+  set(bench_have_dart OFF)
+endif()
+
 add_executable(bench_cycle main.cpp harness.cpp ${bench_chain_objects})
 target_link_libraries(bench_cycle PRIVATE osftde::core)
 target_include_directories(bench_cycle PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(bench_cycle PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
 if(OSFTDE_BENCH_HAVE_CALLGRIND_H)
   target_compile_definitions(bench_cycle PRIVATE BENCH_HAVE_CALLGRIND_H=1)
+endif()
+if(bench_have_dart)
+  # Link only; CMake 3.25 still passes the Boost link-mode definitions of DART's
+  # dependencies (BOOST_*_DYN_LINK) to main.cpp and harness.cpp, which is harmless.
+  target_link_libraries(bench_cycle PRIVATE $<LINK_ONLY:dart>)
+  target_compile_definitions(bench_cycle PRIVATE OSFTDE_BENCH_HAVE_DART=1)
 endif()

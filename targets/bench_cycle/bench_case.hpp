@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,7 +14,9 @@
 
 namespace bench {
 
-enum class Kind { osftde, osf, pseudo_inverse, gauss_m2, gauss_m1, gauss_identity, gauss_torque_limit };
+// osf_dart: the OSF law of osf.hpp written a second time on DART's dynamics
+// (dart_panda_case.cpp, Panda only, built only when DART is found).
+enum class Kind { osftde, osf, pseudo_inverse, gauss_m2, gauss_m1, gauss_identity, gauss_torque_limit, osf_dart };
 
 inline const char* to_string(Kind k) {
   switch (k) {
@@ -24,6 +27,7 @@ inline const char* to_string(Kind k) {
     case Kind::gauss_m1: return "gauss_m1";
     case Kind::gauss_identity: return "gauss_identity";
     case Kind::gauss_torque_limit: return "gauss_torque_limit";
+    case Kind::osf_dart: return "osf_dart";
   }
   return "?";
 }
@@ -74,6 +78,12 @@ struct OpStats {
                                   // path, e.g. an eigen-decomposition, iterates)
   std::size_t singular_steps = 0; // steps whose status was singular_task
   double max_torque_difference = 0;  // max |tau_counted - tau_double| / max(1, |tau_double|) (sanity)
+  // false when the row has no counting twin (osf_dart: DART's operations
+  // cannot be counted); flops are then unknown, not zero.
+  bool flops_counted = true;
+  // osf_dart: max |tau_dart - tau_osf| / max(1, |tau_osf|) against OsfController
+  // on the same inputs; NaN on the other rows.
+  double torque_difference_vs_osf = std::numeric_limits<double>::quiet_NaN();
   double flops_mean() const { return steps ? double(total.flops()) / double(steps) : 0.0; }
   double per_step(std::uint64_t c) const { return steps ? double(c) / double(steps) : 0.0; }
 };
@@ -109,6 +119,12 @@ void add_gauss_chain_cases(CaseList& out);
 
 // Appends the Panda (7-DOF) cases. panda_case.cpp.
 void add_panda_cases(CaseList& out);
+
+// Appends the osf_dart Panda cases after checking DART's model of the Panda
+// against osftde::models::panda (none if the check fails) and returns a line
+// for the report (DART version, check result). dart_panda_case.cpp, compiled
+// only when DART was found (OSFTDE_BENCH_HAVE_DART).
+std::string add_dart_panda_cases(CaseList& out);
 
 // Sink the benchmark writes every torque into, so no step can be optimised away.
 extern volatile double g_sink;

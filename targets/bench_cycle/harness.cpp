@@ -47,7 +47,8 @@ void usage(FILE* f) {
                "  --out DIR      where bench_cycle.json goes (default results)\n"
                "  --only SPEC    controller:n:k, '*' (or empty) = any field; repeatable or comma-separated.\n"
                "                 controller: osftde|osf|pseudo_inverse|gauss_m2|gauss_m1|gauss_identity|\n"
-               "                 gauss_torque_limit; n: 2..12 (planar chains) or 'panda' (7-DOF Panda);\n"
+               "                 gauss_torque_limit|osf_dart (the OSF law on DART: Panda k = 1, 2, 2b, only\n"
+               "                 when built with DART); n: 2..12 (planar chains) or 'panda' (7-DOF Panda);\n"
                "                 k: number of tasks, with suffix 'b' = only rows with the null-space posture\n"
                "                 behaviour (the Gauss rows, and the Panda target row), without it any posture.\n"
                "                 e.g. osftde:7:3, osftde:panda:2b (Panda target), gauss_m1:*:1, *:panda:*\n"
@@ -67,7 +68,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 
 bool known_controller(const std::string& s) {
   for (Kind k : {Kind::osftde, Kind::osf, Kind::pseudo_inverse, Kind::gauss_m2, Kind::gauss_m1, Kind::gauss_identity,
-                 Kind::gauss_torque_limit})
+                 Kind::gauss_torque_limit, Kind::osf_dart})
     if (s == to_string(k)) return true;
   return false;
 }
@@ -184,7 +185,8 @@ double table2(const CaseInfo& info) {
   // posture behaviour, nor for the other controllers.
   if (info.posture == Posture::null_space_behaviour) return NAN;
   switch (info.kind) {
-    case Kind::osf: return table2_osf(info.n, info.k, m);
+    case Kind::osf:
+    case Kind::osf_dart: return table2_osf(info.n, info.k, m);  // the same law
     case Kind::osftde: return table2_osftde(info.n, info.k, m);
     default: return NAN;
   }
@@ -307,6 +309,7 @@ int run_callgrind(const Options& o, CaseList& cases) {
 #endif
     );
   }
+  std::printf("osf_dart: %s\n", o.dart_peer.c_str());
   int n = 0;
   for (auto& c : cases) {
     if (!selected(o, c->info())) continue;
@@ -344,6 +347,7 @@ int run_benchmark(const Options& o, CaseList& cases) {
     std::fprintf(stderr, "bench_cycle: --only selected no configuration\n");
     return 1;
   }
+  std::printf("osf_dart: %s\n", o.dart_peer.c_str());
   const std::string load_before = read_first_line("/proc/loadavg");
   const double overhead = timer_overhead_ns();
   std::printf("bench_cycle: %zu timed steps per configuration (warm-up %zu, blocks of %zu), clock_gettime "
@@ -466,7 +470,49 @@ int run_benchmark(const Options& o, CaseList& cases) {
       std::printf("n/a (osf:panda:2b not selected)\n");
     }
   }
+  // The OSF law on DART beside ours, per (robot, n, k).
+  struct DartRatioRow {
+    Robot robot;
+    int n, k;
+    Posture posture;
+    double over_osf, over_osftde;
+  };
+  std::vector<DartRatioRow> dart_ratios;
+  bool dart_header = false;
+  for (auto& [key, group] : groups) {
+    const Robot robot = Robot(std::get<0>(key));
+    const int n = std::get<1>(key), k = std::get<2>(key);
+    for (bool behaviour : {false, true}) {
+      const Result* d = find(Kind::osf_dart, robot, n, k, behaviour);
+      if (!d) continue;
+      const Result* osf = find(Kind::osf, robot, n, k, behaviour);
+      const Result* tde = find(Kind::osftde, robot, n, k, behaviour);
+      if (!dart_header) {
+        std::printf("\nOSF on DART (osf_dart: DART's A^-1, C+g, J, J-dot q-dot; dynamic-size Eigen) beside ours: "
+                    "median/p99/max ns, ratios of medians, max |tau_dart - tau_osf| / max(1, |tau_osf|)\n");
+        std::printf("%-6s %3s %2s %-6s | %22s | %8s | %8s | %8s | %11s | %9s\n", "robot", "n", "k", "dims",
+                    "osf_dart med/p99/max", "osf med", "tde med", "dart/osf", "dart/osftde", "tau diff");
+        dart_header = true;
+      }
+      const DartRatioRow row{robot, n, k, d->info->posture, osf ? d->time.median / osf->time.median : NAN,
+                             tde ? d->time.median / tde->time.median : NAN};
+      dart_ratios.push_back(row);
+      char a[64], b[16] = "-", c[16] = "-", r1[16] = "-", r2[16] = "-";
+      std::snprintf(a, sizeof a, "%6.0f/%6.0f/%8.0f", d->time.median, d->time.p99, d->time.max);
+      if (osf) std::snprintf(b, sizeof b, "%8.0f", osf->time.median);
+      if (tde) std::snprintf(c, sizeof c, "%8.0f", tde->time.median);
+      if (osf) std::snprintf(r1, sizeof r1, "%8.2f", row.over_osf);
+      if (tde) std::snprintf(r2, sizeof r2, "%11.2f", row.over_osftde);
+      std::printf("%-6s %3d %2d%-1s %-5s | %22s | %8s | %8s | %8s | %11s | %9.1e\n", to_string(robot), n, k,
+                  behaviour ? "b" : "", dims_string(d->info->task_dims).c_str(), a, b, c, r1, r2,
+                  d->ops.torque_difference_vs_osf);
+    }
+  }
   for (const auto& res : results) {
+    if (res.info->kind == Kind::osf_dart && !(res.ops.torque_difference_vs_osf <= 1e-9)) {
+      std::printf("warning: %s: torque differs from OsfController's by %.3g\n", res.info->label().c_str(),
+                  res.ops.torque_difference_vs_osf);
+    }
     if (res.ops.max_torque_difference > 1e-6) {
       std::printf("warning: %s: counting-scalar torque differs from double by %.3g\n", res.info->label().c_str(),
                   res.ops.max_torque_difference);
@@ -518,6 +564,13 @@ int run_benchmark(const Options& o, CaseList& cases) {
         "per vector); the counting translation units are compiled at -O0 (a count does not depend on it); "
         "singular_task_fraction = share of counted steps whose status was singular_task (a lost task direction, "
         "handled by the eigen-decomposition fallback)\",\n";
+  js << "  \"osf_dart\": \"controller osf_dart (Panda only; k=1, 2, 2b): the OSF law of osf.hpp written a second "
+        "time on DART (dart_osf.hpp): A^-1, C+g, tool pose, Jacobians and J-dot from a DART Skeleton built from "
+        "osftde::models::panda, dynamic-size Eigen; same tasks, gains, references, posture behaviour, inputs and "
+        "torque limit as the osf rows; flops = null (DART's operations are not counted), flops_table2 = osf's; "
+        "torque_difference_vs_osf = max |tau_dart - tau_osf| / max(1, |tau_osf|) against OsfController over the "
+        "whole input table\",\n";
+  js << "  \"dart_peer\": \"" << json_escape(o.dart_peer) << "\",\n";
   js << "  \"m_table2_note\": \"Table II assumes k tasks of equal size m; it is evaluated with m_table2 = mean "
         "task dimension of the configuration\",\n";
   js << "  \"rows\": [\n";
@@ -530,16 +583,27 @@ int run_benchmark(const Options& o, CaseList& cases) {
        << ", \"k\": " << r.info->k << ", \"task_dims\": [" << dims_string(r.info->task_dims) << "]"
        << ", \"median_ns\": " << num(r.time.median) << ", \"p99_ns\": " << num(r.time.p99)
        << ", \"max_ns\": " << num(r.time.max) << ", \"min_ns\": " << num(r.time.min)
-       << ", \"mean_ns\": " << num(r.time.mean) << ", \"flops\": " << num(s.flops_mean())
-       << ", \"flops_min\": " << s.flops_min << ", \"flops_max\": " << s.flops_max
-       << ", \"flops_table2\": " << num(table2(*r.info)) << ", \"m_table2\": " << num(mean_task_dim(*r.info))
-       << ", \"transcendentals\": " << num(s.per_step(s.total.transcendentals()))
-       << ", \"ops\": {\"add\": " << num(s.per_step(s.total.add)) << ", \"sub\": " << num(s.per_step(s.total.sub))
-       << ", \"mul\": " << num(s.per_step(s.total.mul)) << ", \"div\": " << num(s.per_step(s.total.div))
-       << ", \"sqrt\": " << num(s.per_step(s.total.sqrt)) << ", \"sin\": " << num(s.per_step(s.total.sin))
-       << ", \"cos\": " << num(s.per_step(s.total.cos)) << ", \"atan2\": " << num(s.per_step(s.total.atan2))
-       << ", \"abs\": " << num(s.per_step(s.total.abs)) << ", \"neg\": " << num(s.per_step(s.total.neg))
-       << ", \"cmp\": " << num(s.per_step(s.total.cmp)) << "}"
+       << ", \"mean_ns\": " << num(r.time.mean);
+    if (s.flops_counted) {
+      js << ", \"flops\": " << num(s.flops_mean()) << ", \"flops_min\": " << s.flops_min
+         << ", \"flops_max\": " << s.flops_max;
+    } else {
+      js << ", \"flops\": null, \"flops_min\": null, \"flops_max\": null";
+    }
+    js << ", \"flops_table2\": " << num(table2(*r.info)) << ", \"m_table2\": " << num(mean_task_dim(*r.info));
+    if (s.flops_counted) {
+      js << ", \"transcendentals\": " << num(s.per_step(s.total.transcendentals()))
+         << ", \"ops\": {\"add\": " << num(s.per_step(s.total.add)) << ", \"sub\": " << num(s.per_step(s.total.sub))
+         << ", \"mul\": " << num(s.per_step(s.total.mul)) << ", \"div\": " << num(s.per_step(s.total.div))
+         << ", \"sqrt\": " << num(s.per_step(s.total.sqrt)) << ", \"sin\": " << num(s.per_step(s.total.sin))
+         << ", \"cos\": " << num(s.per_step(s.total.cos)) << ", \"atan2\": " << num(s.per_step(s.total.atan2))
+         << ", \"abs\": " << num(s.per_step(s.total.abs)) << ", \"neg\": " << num(s.per_step(s.total.neg))
+         << ", \"cmp\": " << num(s.per_step(s.total.cmp)) << "}";
+    } else {
+      js << ", \"transcendentals\": null, \"ops\": null";
+    }
+    if (r.info->kind == Kind::osf_dart) js << ", \"torque_difference_vs_osf\": " << num(s.torque_difference_vs_osf);
+    js
        << ", \"singular_task_fraction\": " << num(s.steps ? double(s.singular_steps) / double(s.steps) : 0.0)
        << ", \"max_abs_torque\": " << num(r.max_abs_torque)
        << "}" << (i + 1 < results.size() ? "," : "") << "\n";
@@ -552,6 +616,15 @@ int run_benchmark(const Options& o, CaseList& cases) {
        << "\", \"n\": " << q.n << ", \"k\": " << q.k << ", \"median_ns\": " << num(q.ns)
        << ", \"flops\": " << num(q.flops) << ", \"flops_table2\": " << num(q.t2) << "}"
        << (i + 1 < ratios.size() ? "," : "") << "\n";
+  }
+  js << "  ],\n";
+  js << "  \"ratios_osf_dart\": [\n";
+  for (std::size_t i = 0; i < dart_ratios.size(); ++i) {
+    const auto& q = dart_ratios[i];
+    js << "    {\"robot\": \"" << to_string(q.robot) << "\", \"posture\": \"" << to_string(q.posture)
+       << "\", \"n\": " << q.n << ", \"k\": " << q.k << ", \"median_ns_over_osf\": " << num(q.over_osf)
+       << ", \"median_ns_over_osftde\": " << num(q.over_osftde) << "}" << (i + 1 < dart_ratios.size() ? "," : "")
+       << "\n";
   }
   js << "  ]\n}\n";
   js.close();

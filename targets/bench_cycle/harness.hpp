@@ -20,6 +20,7 @@ struct Options {
   bool steps_given = false;
   std::string out_dir = "results";
   std::vector<std::string> only;       // "controller:n:k", '*' or empty = any
+  std::string dart_peer;               // what main.cpp says about the osf_dart rows (built, model check)
   static constexpr std::size_t kCountSteps = 1024;
 };
 

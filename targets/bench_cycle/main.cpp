@@ -2,8 +2,9 @@
 // controller and the Gauss-principle controllers on planar chains of n = 2..12
 // joints with k = 1..3 tasks and on the 7-DOF Panda: time per step (median,
 // p99, max), FLOPs counted exactly on a counting scalar, beside the OSFTDE
-// paper's Table II. Wiring only; see harness.hpp, chain_case.hpp,
-// gauss_chain_n.cpp and panda_case.cpp.
+// paper's Table II; when DART was found, the OSF law on DART beside them
+// (osf_dart). Wiring only; see harness.hpp, chain_case.hpp, gauss_chain_n.cpp,
+// panda_case.cpp and dart_panda_case.cpp.
 #include "harness.hpp"
 
 int main(int argc, char** argv) {
@@ -33,5 +34,10 @@ int main(int argc, char** argv) {
   bench::add_gauss_chain_cases<11>(cases);
   bench::add_gauss_chain_cases<12>(cases);
   bench::add_panda_cases(cases);
+#ifdef OSFTDE_BENCH_HAVE_DART
+  options.dart_peer = bench::add_dart_panda_cases(cases);
+#else
+  options.dart_peer = "not built: DART was not found when CMake configured (apt-get install libdart-dev, then reconfigure)";
+#endif
   return options.callgrind ? bench::run_callgrind(options, cases) : bench::run_benchmark(options, cases);
 }
