@@ -8,7 +8,10 @@ RESULTS_DIR/bench_cycle_fig4.png:
          (evaluated with m = mean task dimension, 1.5 for k = 2)
 The curves are the planar chains; the 7-DOF Panda rows of the same k (and, for
 k = 2, the target configuration with the null-space posture behaviour) are
-separate markers at n = 7. The Gauss-principle rows are not plotted.
+separate markers at n = 7; so is the OSF law on DART (osf_dart, time only: its
+FLOPs are not counted) when the report has those rows (bench_cycle built with
+DART), drawn at the top edge with its value when it is off the scale of the
+others. The Gauss-principle rows are not plotted.
 
 Run with Debian's interpreter (/usr/bin/python3), which sees python3-matplotlib.
 usage: plot_bench_cycle.py [RESULTS_DIR] [K]
@@ -22,8 +25,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLORS = {"osf": "tab:blue", "osftde": "tab:red", "pseudo_inverse": "tab:gray"}
-LABELS = {"osf": "OSF", "osftde": "OSFTDE", "pseudo_inverse": "pseudo-inverse"}
+COLORS = {"osf": "tab:blue", "osftde": "tab:red", "pseudo_inverse": "tab:gray", "osf_dart": "tab:green"}
+LABELS = {"osf": "OSF", "osftde": "OSFTDE", "pseudo_inverse": "pseudo-inverse", "osf_dart": "OSF on DART"}
 
 
 def main():
@@ -39,7 +42,9 @@ def main():
     if not rows:
         sys.exit(f"plot_bench_cycle: no k={k} rows in {out}/bench_cycle.json")
 
-    fig, (ax_t, ax_f) = plt.subplots(1, 2, figsize=(12, 4.8))
+    # The OSF law on DART (only in reports of a bench_cycle built with DART).
+    dart = [r for r in panda if r["controller"] == "osf_dart"]
+    fig, (ax_t, ax_f) = plt.subplots(1, 2, figsize=(12, 6.0 if dart else 4.8))
     for c in ("osf", "osftde"):
         rs = sorted((r for r in rows if r["controller"] == c), key=lambda r: r["n"])
         if not rs:
@@ -56,6 +61,7 @@ def main():
             ax_f.plot(n, [r["flops_table2"] for r in rs], "s--", color=COLORS[c], mfc="none",
                       label=f"{LABELS[c]} Table II (m = {rs[0]['m_table2']:g})")
 
+    for c in ("osf", "osftde"):
         for r in panda:
             if r["controller"] != c:
                 continue
@@ -67,13 +73,33 @@ def main():
             ax_f.plot([r["n"]], [r["flops"]], marker, color=COLORS[c], ms=9, mfc="none" if behaviour else None,
                       label=f"{LABELS[c]} {what} counted")
 
+    if dart:
+        ax_t.set_ylim(bottom=0)
+        top = ax_t.get_ylim()[1]
+        for r in dart:
+            behaviour = r.get("posture") == "null_space_behaviour"
+            what = "Panda, + null-space posture" if behaviour else "Panda"
+            t = r["median_ns"] / 1e3
+            label = f"{LABELS['osf_dart']} {what}: {t:.1f} us"
+            if t <= top:
+                ax_t.plot([r["n"]], [t], "D" if behaviour else "*", color=COLORS["osf_dart"], ms=9,
+                          mfc="none" if behaviour else None, label=label)
+            else:  # off the scale of the fixed-size kernels: an arrow at the top edge
+                y = top * (0.93 if behaviour else 0.97)
+                ax_t.plot([r["n"] + (0.15 if behaviour else 0)], [y], "^", color=COLORS["osf_dart"], ms=8,
+                          mfc="none" if behaviour else None, label=label + " (off scale)")
+        ax_t.set_ylim(0, top)
+
     dims = rows[0]["task_dims"]
     ax_t.set_title(f"measured time of one step(), k = {k} (tasks m = {dims})", fontsize=10)
     ax_t.set_xlabel("DOF n")
     ax_t.set_ylabel("time per step [us]")
     ax_t.set_ylim(bottom=0)
     ax_t.grid(True, lw=0.3)
-    ax_t.legend(fontsize=8)
+    if dart:  # below the panel, clear of the off-scale markers at the top edge
+        ax_t.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
+    else:
+        ax_t.legend(fontsize=8)
     ax_f.set_title(f"FLOPs (+ - * /) of one step(), k = {k}", fontsize=10)
     ax_f.set_xlabel("DOF n")
     ax_f.set_ylabel("FLOPs per step")
