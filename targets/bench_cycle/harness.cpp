@@ -343,11 +343,11 @@ int run_benchmark(const Options& o, CaseList& cases) {
     const CaseInfo& i = c->info();
     if (selected(o, i)) groups[{int(i.robot), i.n, i.k}].push_back(c.get());
   }
+  std::printf("osf_dart: %s\n", o.dart_peer.c_str());
   if (groups.empty()) {
     std::fprintf(stderr, "bench_cycle: --only selected no configuration\n");
     return 1;
   }
-  std::printf("osf_dart: %s\n", o.dart_peer.c_str());
   const std::string load_before = read_first_line("/proc/loadavg");
   const double overhead = timer_overhead_ns();
   std::printf("bench_cycle: %zu timed steps per configuration (warm-up %zu, blocks of %zu), clock_gettime "
