@@ -48,8 +48,8 @@ TEST(Hierarchy, DynamicConsistencyHoldsForThreeTasks) {
     const Mat<double, N, N> a_bar_inv = a_bar.inverse();
     h.update(a_bar_inv);
     // (7): J_i A_bar^-1 N_prev(j)^T = 0 for i < j.
-    const auto& n1 = h.level<1>().null_space_projector;
-    const auto& n2 = h.level<2>().null_space_projector;
+    const Mat<double, N, N> n1 = h.null_space_projector<1>();
+    const Mat<double, N, N> n2 = h.null_space_projector<2>();
     CHECK(max_abs_diff(h.level<0>().jacobian * a_bar_inv * n1.transpose(), Mat<double, 2, N>::Zero()) < 1e-10);
     CHECK(max_abs_diff(h.level<0>().jacobian * a_bar_inv * n2.transpose(), Mat<double, 2, N>::Zero()) < 1e-10);
     CHECK(max_abs_diff(h.level<1>().jacobian * a_bar_inv * n2.transpose(), Mat<double, 1, N>::Zero()) < 1e-10);
@@ -76,7 +76,7 @@ TEST(Hierarchy, ProjectorsAreIdempotentAndDynamicallyConsistent) {
   load_random_tasks(rng, h, m);
   const Mat<double, N, N> a_bar_inv = random_spd<N>(rng, 0.1).inverse();
   h.update(a_bar_inv);
-  const auto& n2 = h.level<2>().null_space_projector;
+  const Mat<double, N, N> n2 = h.null_space_projector<2>();
   CHECK(max_abs_diff(n2 * n2, n2) < 1e-10);
   // N A^-1 = A^-1 N^T: the projector is self-adjoint in the metric of A.
   CHECK(max_abs_diff(n2 * a_bar_inv, a_bar_inv * n2.transpose()) < 1e-10);
@@ -88,7 +88,7 @@ TEST(Hierarchy, ProjectorsAreIdempotentAndDynamicallyConsistent) {
 // With every task of full rank jointly, the null space left by the whole
 // hierarchy is that of the stacked Jacobian J, and the dynamically consistent
 // projector onto it is the closed form I - A^-1 J^T (J A^-1 J^T)^-1 J.
-TEST(Hierarchy, ResidualProjectorEqualsStackedClosedForm) {
+TEST(Hierarchy, ProjectorsEqualStackedClosedForm) {
   std::mt19937 rng(35);
   const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
@@ -105,6 +105,22 @@ TEST(Hierarchy, ResidualProjectorEqualsStackedClosedForm) {
     // The control path's matrix-free N^T f.
     const Vec<double, N> f = random_vec<N>(rng, -10.0, 10.0);
     CHECK(max_abs_diff(h.residual_null_space_projector_transpose_times(f), closed.transpose() * f) < 1e-7);
+    // The same closed form for the higher levels alone: N_prev(2) from J_1,
+    // N_prev(3) from [J_1; J_2]. J_i|prev(i), which update() forms without any
+    // projector, must be J_i N_prev(i), and the level-wise N_prev(i)^T f must match.
+    const Mat<double, 2, N> j1 = h.level<0>().jacobian;
+    const Mat<double, 3, N> j12 = j.topRows<3>();
+    const Mat<double, N, N> closed2 =
+        Mat<double, N, N>::Identity() - a_inv * j1.transpose() * (j1 * a_inv * j1.transpose()).inverse() * j1;
+    const Mat<double, N, N> closed3 =
+        Mat<double, N, N>::Identity() - a_inv * j12.transpose() * (j12 * a_inv * j12.transpose()).inverse() * j12;
+    CHECK(max_abs_diff(h.level<0>().task_consistent_jacobian, h.level<0>().jacobian) == 0.0);
+    CHECK(max_abs_diff(h.level<1>().task_consistent_jacobian, h.level<1>().jacobian * closed2) < 1e-9);
+    CHECK(max_abs_diff(h.level<2>().task_consistent_jacobian, h.level<2>().jacobian * closed3) < 1e-9);
+    CHECK(max_abs_diff(h.null_space_projector<2>(), closed3) < 1e-8);
+    CHECK(max_abs_diff(h.null_space_projector_transpose_times<0>(f), f) == 0.0);
+    CHECK(max_abs_diff(h.null_space_projector_transpose_times<1>(f), closed2.transpose() * f) < 1e-7);
+    CHECK(max_abs_diff(h.null_space_projector_transpose_times<2>(f), closed3.transpose() * f) < 1e-7);
   }
 }
 
@@ -116,7 +132,7 @@ TEST(Hierarchy, IdentityMetricGivesMoorePenroseProjector) {
   h.update(Mat<double, N, N>::Identity());
   const Mat<double, 2, N> j1 = h.level<0>().jacobian;
   const Mat<double, N, 2> pinv = j1.transpose() * (j1 * j1.transpose()).inverse();
-  CHECK(max_abs_diff(h.level<1>().null_space_projector, Mat<double, N, N>::Identity() - pinv * j1) < 1e-12);
+  CHECK(max_abs_diff(h.null_space_projector<1>(), Mat<double, N, N>::Identity() - pinv * j1) < 1e-12);
 }
 
 TEST(Hierarchy, TaskWithNoRemainingFreedomIsDroppedNotInverted) {

@@ -21,7 +21,6 @@ template <typename Scalar, int N, int M>
 struct TaskLevel {
   static constexpr int dim = M;
   Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();                  // J_i = dx_i/dq
-  Mat<Scalar, N, N> null_space_projector = Mat<Scalar, N, N>::Identity();  // N_prev(i), eq. (8)
   Mat<Scalar, M, N> task_consistent_jacobian = Mat<Scalar, M, N>::Zero();  // J_i|prev(i) = J_i N_prev(i)
   Mat<Scalar, M, M> task_inertia = Mat<Scalar, M, M>::Zero();              // Lambda_i|prev(i), eq. (12)
   Mat<Scalar, N, M> dynamically_consistent_inverse = Mat<Scalar, N, M>::Zero();  // J_i|prev(i)^{A+}, eq. (14)
@@ -42,26 +41,39 @@ class TaskHierarchy {
   template <int I>
   const auto& level() const { return std::get<I>(levels_); }
 
-  // Projector into the null space left by all k tasks, N_prev(k+1) = N_prev(k) -
-  // J_k|prev(k)^{A+} J_k|prev(k). Formed on request (checks, tests); update()
-  // does not form it, the control path applies its transpose to a vector below.
-  Mat<Scalar, N, N> residual_null_space_projector() const {
-    const auto& last = std::get<levels - 1>(levels_);
-    Mat<Scalar, N, N> residual = last.null_space_projector;
-    residual.noalias() -= last.dynamically_consistent_inverse * last.task_consistent_jacobian;
-    return residual;
-  }
+  // The projectors are never formed on the control path. Unrolling (8) from
+  // N_prev(1) = I gives
+  //   N_prev(i) = I - sum_{j<i} J_j|prev(j)^{A+} J_j|prev(j),
+  // so each is applied through the levels' m_j-column factors instead of as an
+  // N x N matrix. I = levels is N_prev(k+1), the null space left by all k tasks.
 
-  // N_prev(k+1)^T f = f - sum_i J_i|prev(i)^T (J_i|prev(i)^{A+ T} f), by (8)
-  // unrolled: 4 sum_i m_i N multiply-adds instead of the N x N product.
-  Vec<Scalar, N> residual_null_space_projector_transpose_times(const Vec<Scalar, N>& f) const {
+  // N_prev(I), formed on request (checks, tests).
+  template <int I>
+  Mat<Scalar, N, N> null_space_projector() const {
+    static_assert(I >= 0 && I <= levels, "N_prev(i) exists for i = 1..k+1 (I = 0..k)");
+    Mat<Scalar, N, N> n = Mat<Scalar, N, N>::Identity();
+    for_each_level_below<I>([&](const auto& level) {
+      n.noalias() -= level.dynamically_consistent_inverse * level.task_consistent_jacobian;
+    });
+    return n;
+  }
+  Mat<Scalar, N, N> residual_null_space_projector() const { return null_space_projector<levels>(); }
+
+  // N_prev(I)^T f = f - sum_{j<I} J_j|prev(j)^T (J_j|prev(j)^{A+ T} f):
+  // 2 sum_j m_j N multiply-adds instead of forming N_prev and its N x N product.
+  template <int I>
+  Vec<Scalar, N> null_space_projector_transpose_times(const Vec<Scalar, N>& f) const {
+    static_assert(I >= 0 && I <= levels, "N_prev(i) exists for i = 1..k+1 (I = 0..k)");
     Vec<Scalar, N> out = f;
-    for_each_level([&](const auto& level, auto) {
+    for_each_level_below<I>([&](const auto& level) {
       using LevelVec = Vec<Scalar, std::decay_t<decltype(level)>::dim>;
       const LevelVec g = level.dynamically_consistent_inverse.transpose() * f;
       out.noalias() -= level.task_consistent_jacobian.transpose() * g;
     });
     return out;
+  }
+  Vec<Scalar, N> residual_null_space_projector_transpose_times(const Vec<Scalar, N>& f) const {
+    return null_space_projector_transpose_times<levels>(f);
   }
 
   // Set every J_i first (level<I>().jacobian), then call update with the
@@ -69,8 +81,9 @@ class TaskHierarchy {
   //   J_i|prev(i) = J_i N_prev(i)
   //   Lambda_i|prev(i) = [J_i|prev(i) A^-1 J_i|prev(i)^T]^-1            (12)
   //   J_i|prev(i)^{A+} = A^-1 J_i|prev(i)^T Lambda_i|prev(i)            (14)
-  //   N_prev(i+1) = N_prev(i) - J_i|prev(i)^{A+} J_i|prev(i)             (8)
-  // (N_prev(k+1), after the last level, only on request: see above.)
+  // with J_i N_prev(i) = J_i - sum_{j<i} (J_i J_j|prev(j)^{A+}) J_j|prev(j)
+  // by (8) unrolled (above): 2 m_i m_j N multiply-adds per higher level j
+  // instead of the N x N projector update and the m_i x N x N product.
   void update(const Mat<Scalar, N, N>& inertia_inverse) {
     update_levels(inertia_inverse, std::make_index_sequence<sizeof...(Dims)>{});
   }
@@ -100,14 +113,24 @@ class TaskHierarchy {
     (update_level<I>(std::get<I>(levels_), inertia_inverse), ...);
   }
 
+  // Applies f(level) to the levels j < I, in priority order.
+  template <int I, typename F>
+  void for_each_level_below(F&& f) const {
+    for_each_below_impl(f, std::make_index_sequence<static_cast<std::size_t>(I)>{});
+  }
+  template <typename F, std::size_t... J>
+  void for_each_below_impl(F& f, std::index_sequence<J...>) const {
+    (f(std::get<J>(levels_)), ...);
+  }
+
   template <std::size_t I, int M>
   void update_level(TaskLevel<Scalar, N, M>& t, const Mat<Scalar, N, N>& inertia_inverse) {
-    if constexpr (I == 0) {  // N_prev(1) = I: its projector keeps its initial identity
-      t.task_consistent_jacobian = t.jacobian;
-    } else {
-      t.null_space_projector = residual_;
-      t.task_consistent_jacobian.noalias() = t.jacobian * residual_;
-    }
+    t.task_consistent_jacobian = t.jacobian;  // J_i N_prev(i), N_prev(1) = I
+    for_each_level_below<static_cast<int>(I)>([&](const auto& higher) {
+      using Higher = std::decay_t<decltype(higher)>;
+      const Mat<Scalar, M, Higher::dim> coupling = t.jacobian * higher.dynamically_consistent_inverse;
+      t.task_consistent_jacobian.noalias() -= coupling * higher.task_consistent_jacobian;
+    });
     const Mat<Scalar, N, M> ainv_jt = inertia_inverse * t.task_consistent_jacobian.transpose();
     const Mat<Scalar, M, M> lambda_inverse = t.task_consistent_jacobian * ainv_jt;
     // Scale of J A^-1 J^T before projection, so that a task the higher ones
@@ -115,14 +138,9 @@ class TaskHierarchy {
     const Scalar reference = t.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
     t.dropped_directions = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, t.task_inertia, reference);
     t.dynamically_consistent_inverse.noalias() = ainv_jt * t.task_inertia;
-    if constexpr (I + 1 < sizeof...(Dims)) {  // N_prev(i+1), for the next level
-      if constexpr (I == 0) residual_.setIdentity();
-      residual_.noalias() -= t.dynamically_consistent_inverse * t.task_consistent_jacobian;
-    }
   }
 
   Levels levels_{};
-  Mat<Scalar, N, N> residual_ = Mat<Scalar, N, N>::Identity();  // N_prev(i+1) while updating
 };
 
 }  // namespace osftde

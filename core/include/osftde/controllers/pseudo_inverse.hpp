@@ -67,7 +67,7 @@ class PseudoInverseController {
       const Scalar reference = level.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
       singular = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, lambda, reference) > 0 || singular;
       const Vec<Scalar, M> force = lambda * (x_star - Task::jdot_qdot(stack_.context));
-      tau.noalias() += level.null_space_projector.transpose() * (level.jacobian.transpose() * force);
+      tau += stack_.hierarchy.template null_space_projector_transpose_times<I>(level.jacobian.transpose() * force);
     });
     guard_.finish(tau, singular || stack_.any_singular(), out);
     return out;
