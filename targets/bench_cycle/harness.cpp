@@ -300,7 +300,7 @@ int run_callgrind(const Options& o, CaseList& cases) {
     std::printf(
         "bench_cycle --callgrind: not running under valgrind%s; the loop runs but nothing is measured.\n"
         "  valgrind --tool=callgrind --instr-atstart=no --callgrind-out-file=/tmp/cg.out \\\n"
-        "      ./build/bench/targets/bench_cycle/bench_cycle --callgrind --only osftde:7:3\n"
+        "      ./build/host-release/targets/bench_cycle/bench_cycle --callgrind --only osftde:7:3\n"
         "  (or targets/bench_cycle/run_callgrind.sh BINARY --only osftde:7:3, which prints Ir per step)\n",
 #ifdef BENCH_HAVE_CALLGRIND_H
         ""

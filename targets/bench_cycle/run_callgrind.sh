@@ -2,7 +2,7 @@
 # Instructions per control step() from a real callgrind run.
 #
 #   targets/bench_cycle/run_callgrind.sh BENCH_BINARY [--steps S] [--only controller:n:k ...]
-#   e.g. targets/bench_cycle/run_callgrind.sh build/bench/targets/bench_cycle/bench_cycle --only osftde:7:3
+#   e.g. targets/bench_cycle/run_callgrind.sh build/host-release/targets/bench_cycle/bench_cycle --only osftde:7:3
 #        targets/bench_cycle/run_callgrind.sh BENCH_BINARY --only osftde:panda:2b,osf:panda:2b   (Panda target)
 #
 # bench_cycle --callgrind runs each selected configuration 100 steps
