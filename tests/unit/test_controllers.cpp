@@ -214,6 +214,37 @@ TEST(Controllers, ModelInertiaThatIsNotPositiveDefiniteIsAFault) {
   CHECK(std::string(to_string(StepStatus::fault_invalid_model)) == "fault_invalid_model");
 }
 
+// OSFTDE's A_bar^-1 is a constant of the configuration (a generated header or
+// a parameter file). One that is not an inertia's inverse - indefinite,
+// asymmetric, or with a NaN - is refused once at construction; every step then
+// latches fault_invalid_model with zero torque, also after reset().
+TEST(Controllers, NominalInertiaInverseThatIsNotAnInertiaIsAFault) {
+  const Arm3 arm = paper_3dof_arm<double>();
+  const Mat<double, 3, 3> good = inertia_at(arm, kPosture).inverse();
+  CHECK_TRUE(Osftde3({arm, good, 1e-3, {}, Vec<double, 3>::Constant(50.0)}).nominal_inertia_valid());
+  Mat<double, 3, 3> indefinite = good;
+  indefinite(2, 2) = -indefinite(2, 2);
+  Mat<double, 3, 3> asymmetric = good;
+  asymmetric(0, 2) += 1e-3 * good.cwiseAbs().maxCoeff();  // the lower triangle alone is still PD
+  Mat<double, 3, 3> with_nan = good;
+  with_nan(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  JointMeasurement<double, 3> m;
+  m.q = kPosture;
+  Osftde3::References refs;
+  for (const Mat<double, 3, 3>& bad : {indefinite, asymmetric, with_nan, Mat<double, 3, 3>::Zero().eval()}) {
+    Osftde3 ctrl({arm, bad, 1e-3, {}, Vec<double, 3>::Constant(50.0)});
+    CHECK_FALSE(ctrl.nominal_inertia_valid());
+    auto out = ctrl.step(m, refs);
+    CHECK(out.status == StepStatus::fault_invalid_model);
+    CHECK(out.torque.isZero(0.0));
+    CHECK_TRUE(ctrl.faulted());
+    ctrl.reset();
+    out = ctrl.step(m, refs);
+    CHECK(out.status == StepStatus::fault_invalid_model);
+    CHECK(out.torque.isZero(0.0));
+  }
+}
+
 TEST(Controllers, NonFiniteReferenceIsAFault) {
   const Arm3 arm = paper_3dof_arm<double>();
   Osf3 osf({arm, arm, {}, Vec<double, 3>::Constant(50.0)});

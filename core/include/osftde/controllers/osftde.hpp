@@ -38,7 +38,6 @@
 
 #include <tuple>
 
-#include <Eigen/Cholesky>
 
 #include "osftde/controller_common.hpp"
 #include "osftde/task_stack.hpp"
@@ -64,11 +63,15 @@ class OsftdeController {
   };
 
   // A_bar itself (for the posture behaviour) is recovered from A_bar^-1 here,
-  // once, outside the control path.
+  // once, outside the control path. An A_bar^-1 that is not a symmetric
+  // positive definite matrix (a corrupt or mistyped nominal-inertia header) is
+  // not an inertia: every step then latches fault_invalid_model, zero torque.
   explicit OsftdeController(const Config& config)
       : config_(config),
         guard_(config.torque_limit),
-        nominal_inertia_(config.nominal_inertia_inverse.llt().solve(Mat<Scalar, N, N>::Identity())) {}
+        nominal_inertia_valid_(valid_nominal_inertia_inverse(config.nominal_inertia_inverse, nominal_inertia_)) {}
+
+  bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
 
   void reset() {
     guard_.reset();
@@ -80,6 +83,10 @@ class OsftdeController {
 
   StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
     StepOutput<Scalar, N> out;
+    if (!nominal_inertia_valid_) {
+      guard_.trip(StepStatus::fault_invalid_model, out);
+      return out;
+    }
     if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) {
       have_history_ = false;
       return out;
@@ -145,6 +152,18 @@ class OsftdeController {
   }
 
  private:
+  // Symmetric to 1e-9 of its largest entry, finite, and positive definite
+  // (Cholesky of the lower triangle succeeds); fills a_bar with its inverse.
+  static bool valid_nominal_inertia_inverse(const Mat<Scalar, N, N>& a_bar_inverse, Mat<Scalar, N, N>& a_bar) {
+    const Scalar scale = a_bar_inverse.cwiseAbs().maxCoeff();
+    const bool symmetric = (a_bar_inverse - a_bar_inverse.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-9) * scale;
+    if (!all_finite(a_bar_inverse) || !symmetric || !spd_inverse<Scalar, N>(a_bar_inverse, a_bar)) {
+      a_bar.setZero();
+      return false;
+    }
+    return true;
+  }
+
   template <int M>
   struct DelayedTask {
     Vec<Scalar, M> force = Vec<Scalar, M>::Zero();                          // F_i(t-L)
@@ -158,6 +177,7 @@ class OsftdeController {
   Stack stack_{};
   std::tuple<DelayedTask<Tasks::dim>...> memory_{};
   Mat<Scalar, N, N> nominal_inertia_;                                  // A_bar
+  bool nominal_inertia_valid_;
   Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();                 // q-dot(t-L)
   Vec<Scalar, N> torque_delayed_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as applied
   bool have_history_ = false;
