@@ -227,7 +227,7 @@ TEST(Controllers, NominalInertiaInverseThatIsNotAnInertiaIsAFault) {
   Mat<double, 3, 3> asymmetric = good;
   asymmetric(0, 2) += 1e-3 * good.cwiseAbs().maxCoeff();  // the lower triangle alone is still PD
   Mat<double, 3, 3> with_nan = good;
-  with_nan(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  with_nan(0, 2) = std::numeric_limits<double>::quiet_NaN();  // upper triangle: the Cholesky factor never reads it
   JointMeasurement<double, 3> m;
   m.q = kPosture;
   Osftde3::References refs;

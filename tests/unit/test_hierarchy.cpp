@@ -22,8 +22,7 @@ using H3 = TaskHierarchy<double, N, 2, 1, 2>;
 
 // Three tasks of sizes 2, 1, 2 on a 6-link chain: end-effector position,
 // end-effector orientation, and the position of the 3rd joint.
-void load_random_tasks(std::mt19937& rng, H3& h, const PlanarChain<double, N>& m) {
-  const Vec<double, N> q = random_vec<N>(rng, -M_PI, M_PI);
+void load_tasks(H3& h, const PlanarChain<double, N>& m, const Vec<double, N>& q) {
   PlanarKinematics<double, N> k;
   forward_kinematics(m, q, k);
   const Mat<double, 3, N> j = end_effector_jacobian(k);
@@ -33,6 +32,30 @@ void load_random_tasks(std::mt19937& rng, H3& h, const PlanarChain<double, N>& m
   for (int c = 0; c < 2; ++c) j_mid.col(c) = Vec2<double>(-(k.joint_position[2] - k.joint_position[c]).y(),
                                                          (k.joint_position[2] - k.joint_position[c]).x());
   h.level<2>().jacobian = j_mid;
+}
+void load_random_tasks(std::mt19937& rng, H3& h, const PlanarChain<double, N>& m) {
+  load_tasks(h, m, random_vec<N>(rng, -M_PI, M_PI));
+}
+
+// Second algorithm for one level: the textbook recursion with the projector
+// formed explicitly, J_i|prev = J_i N_prev(i), N_prev(i+1) = N_prev(i) - Jbar_i J_i|prev (8).
+template <int M>
+struct ReferenceLevel {
+  Mat<double, M, N> task_consistent_jacobian;
+  Mat<double, M, M> task_inertia;
+  Mat<double, N, M> dynamically_consistent_inverse;
+  int dropped = 0;
+};
+template <int M>
+ReferenceLevel<M> reference_level(const Mat<double, M, N>& j, const Mat<double, N, N>& a_inv, Mat<double, N, N>& n_prev) {
+  ReferenceLevel<M> r;
+  r.task_consistent_jacobian = j * n_prev;
+  const double scale = j.rowwise().squaredNorm().maxCoeff() * a_inv.diagonal().maxCoeff();
+  const Mat<double, M, M> lambda_inverse = r.task_consistent_jacobian * a_inv * r.task_consistent_jacobian.transpose();
+  r.dropped = spd_inverse_or_pseudo_inverse<double, M>(lambda_inverse, r.task_inertia, scale);
+  r.dynamically_consistent_inverse = a_inv * r.task_consistent_jacobian.transpose() * r.task_inertia;
+  n_prev -= r.dynamically_consistent_inverse * r.task_consistent_jacobian;
+  return r;
 }
 }  // namespace
 
@@ -100,6 +123,9 @@ TEST(Hierarchy, ProjectorsEqualStackedClosedForm) {
     j << h.level<0>().jacobian, h.level<1>().jacobian, h.level<2>().jacobian;
     const Mat<double, N, N> closed =
         Mat<double, N, N>::Identity() - a_inv * j.transpose() * (j * a_inv * j.transpose()).inverse() * j;
+    for (int dropped : {h.level<0>().dropped_directions, h.level<1>().dropped_directions,
+                        h.level<2>().dropped_directions})
+      CHECK_EQUAL(0, dropped);  // the closed form below assumes full rank
     const Mat<double, N, N> residual = h.residual_null_space_projector();
     CHECK(max_abs_diff(residual, closed) < 1e-8);
     // The control path's matrix-free N^T f.
@@ -121,6 +147,42 @@ TEST(Hierarchy, ProjectorsEqualStackedClosedForm) {
     CHECK(max_abs_diff(h.null_space_projector_transpose_times<0>(f), f) == 0.0);
     CHECK(max_abs_diff(h.null_space_projector_transpose_times<1>(f), closed2.transpose() * f) < 1e-7);
     CHECK(max_abs_diff(h.null_space_projector_transpose_times<2>(f), closed3.transpose() * f) < 1e-7);
+  }
+}
+
+// The hierarchy never forms N_prev(i) (it uses (8) unrolled). On the
+// stretched 6-link chain the position task loses a direction, so a higher
+// level's task inertia comes from the pseudo-inverse fallback; every level must
+// still equal the explicit-projector recursion.
+TEST(Hierarchy, MatchesTheExplicitProjectorRecursionWhenAHigherLevelDropsADirection) {
+  std::mt19937 rng(36);
+  const auto m = uniform_rod_chain<double, N>(0.3, 1.0);
+  for (const double bend : {0.0, 0.3}) {  // stretched (level 0 drops one direction), then bent
+    Vec<double, N> q = Vec<double, N>::Zero();
+    q(0) = 0.4;
+    q(3) = bend;
+    H3 h;
+    load_tasks(h, m, q);
+    const Mat<double, N, N> a_inv = random_spd<N>(rng, 0.1).inverse();
+    h.update(a_inv);
+    Mat<double, N, N> n_prev = Mat<double, N, N>::Identity();
+    const auto r0 = reference_level<2>(h.level<0>().jacobian, a_inv, n_prev);
+    const auto r1 = reference_level<1>(h.level<1>().jacobian, a_inv, n_prev);
+    const auto r2 = reference_level<2>(h.level<2>().jacobian, a_inv, n_prev);
+    if (bend == 0.0) CHECK_EQUAL(1, h.level<0>().dropped_directions);
+    else CHECK_EQUAL(0, h.level<0>().dropped_directions);
+    CHECK_EQUAL(r0.dropped, h.level<0>().dropped_directions);
+    CHECK_EQUAL(r1.dropped, h.level<1>().dropped_directions);
+    CHECK_EQUAL(r2.dropped, h.level<2>().dropped_directions);
+    auto same = [](const auto& ours, const auto& ref) {
+      CHECK(max_abs_diff(ours.task_consistent_jacobian, ref.task_consistent_jacobian) < 1e-9);
+      CHECK(max_abs_diff(ours.task_inertia, ref.task_inertia) < 1e-8 * (1.0 + ref.task_inertia.norm()));
+      CHECK(max_abs_diff(ours.dynamically_consistent_inverse, ref.dynamically_consistent_inverse) < 1e-8);
+    };
+    same(h.level<0>(), r0);
+    same(h.level<1>(), r1);
+    same(h.level<2>(), r2);
+    CHECK(max_abs_diff(h.residual_null_space_projector(), n_prev) < 1e-9);
   }
 }
 

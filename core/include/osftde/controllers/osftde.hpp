@@ -37,7 +37,7 @@
 #pragma once
 
 #include <tuple>
-
+#include <type_traits>
 
 #include "osftde/controller_common.hpp"
 #include "osftde/task_stack.hpp"
@@ -152,11 +152,13 @@ class OsftdeController {
   }
 
  private:
-  // Symmetric to 1e-9 of its largest entry, finite, and positive definite
-  // (Cholesky of the lower triangle succeeds); fills a_bar with its inverse.
+  // Finite, symmetric to 1e-9 of its largest entry (1e-4 in float), and
+  // positive definite (Cholesky of the lower triangle succeeds); fills a_bar
+  // with its inverse.
   static bool valid_nominal_inertia_inverse(const Mat<Scalar, N, N>& a_bar_inverse, Mat<Scalar, N, N>& a_bar) {
+    const Scalar tolerance = Scalar(std::is_same<Scalar, float>::value ? 1e-4 : 1e-9);
     const Scalar scale = a_bar_inverse.cwiseAbs().maxCoeff();
-    const bool symmetric = (a_bar_inverse - a_bar_inverse.transpose()).cwiseAbs().maxCoeff() <= Scalar(1e-9) * scale;
+    const bool symmetric = (a_bar_inverse - a_bar_inverse.transpose()).cwiseAbs().maxCoeff() <= tolerance * scale;
     if (!all_finite(a_bar_inverse) || !symmetric || !spd_inverse<Scalar, N>(a_bar_inverse, a_bar)) {
       a_bar.setZero();
       return false;
@@ -176,7 +178,8 @@ class OsftdeController {
   SafetyGuard<Scalar, N> guard_;
   Stack stack_{};
   std::tuple<DelayedTask<Tasks::dim>...> memory_{};
-  Mat<Scalar, N, N> nominal_inertia_;                                  // A_bar
+  // A_bar; declared before nominal_inertia_valid_, whose initialiser fills it.
+  Mat<Scalar, N, N> nominal_inertia_;
   bool nominal_inertia_valid_;
   Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();                 // q-dot(t-L)
   Vec<Scalar, N> torque_delayed_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as applied
