@@ -105,7 +105,7 @@ def main():
     ax_f.set_ylabel("FLOPs per step")
     ax_f.set_ylim(bottom=0)
     ax_f.grid(True, lw=0.3)
-    ax_f.legend(fontsize=8)
+    ax_f.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)  # below: the Panda points sit top centre
     for ax in (ax_t, ax_f):
         ax.set_xticks(sorted({r["n"] for r in rows}))
     fig.suptitle(f"Cost of the control torque vs DOF (cf. paper Fig. 4); {report['cpu']}, "

@@ -17,6 +17,15 @@ set(BENCH_FLAGS "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${bench_build_type_upper}}
 string(STRIP "${BENCH_FLAGS}" BENCH_FLAGS)
 string(REGEX REPLACE "  +" " " BENCH_FLAGS "${BENCH_FLAGS}")
 configure_file(bench_build_info.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/bench_build_info.hpp @ONLY)
+# ... and which source revision (re-read at every build, see source_revision.cmake).
+find_package(Git QUIET)
+add_custom_target(bench_source_revision
+  COMMAND ${CMAKE_COMMAND} -DGIT=${GIT_EXECUTABLE} -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bench_source_revision.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/source_revision.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/bench_source_revision.hpp
+  COMMENT "bench_cycle: source revision"
+  VERBATIM)
 
 # One translation unit per chain length keeps each compile's memory bounded:
 # chain_n.cpp (the timed double controllers, build-type flags) and
@@ -83,6 +92,7 @@ endif()
 add_executable(bench_cycle main.cpp harness.cpp ${bench_chain_objects})
 target_link_libraries(bench_cycle PRIVATE osftde::core)
 target_include_directories(bench_cycle PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+add_dependencies(bench_cycle bench_source_revision)
 target_compile_options(bench_cycle PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
 if(OSFTDE_BENCH_HAVE_CALLGRIND_H)
   target_compile_definitions(bench_cycle PRIVATE BENCH_HAVE_CALLGRIND_H=1)
