@@ -12,6 +12,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <tuple>
 #include <utility>
@@ -130,6 +132,17 @@ osftde::PositionGains<S, M> benchmark_gains() {
   return g;
 }
 
+// An OSFTDE that refused the benchmark's A_bar^-1 would time its fault path
+// (zero torque) and report tiny costs: stop the benchmark instead.
+template <typename C>
+void require_valid_nominal_inertia(const C& controller, const char* robot) {
+  if (!controller.nominal_inertia_valid()) {
+    std::fprintf(stderr, "bench_cycle: OSFTDE refused the %s benchmark's A_bar^-1 (not symmetric positive definite)\n",
+                 robot);
+    std::exit(2);
+  }
+}
+
 // The controller of kind K on scalar S for the chain of `point`.
 template <Kind K, typename S, int N, typename... Tasks>
 std::unique_ptr<ControllerOf<K, S, N, Tasks...>> make_controller(const ChainPoint<N>& point) {
@@ -156,7 +169,9 @@ std::unique_ptr<ControllerOf<K, S, N, Tasks...>> make_controller(const ChainPoin
   } else {
     config.model = model;
   }
-  return std::make_unique<C>(config);
+  auto controller = std::make_unique<C>(config);
+  if constexpr (K == Kind::osftde) require_valid_nominal_inertia(*controller, "planar chain");
+  return controller;
 }
 
 // References: every task's value at the benchmark posture, zero velocity and acceleration.

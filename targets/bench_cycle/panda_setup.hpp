@@ -101,7 +101,9 @@ std::unique_ptr<PandaControllerOf<K, S, Tasks...>> make_panda_controller(const P
     static_assert(!Behaviour, "the pseudo-inverse controller has no posture behaviour");
     config.model = model;
   }
-  return std::make_unique<C>(config);
+  auto controller = std::make_unique<C>(config);
+  if constexpr (K == Kind::osftde) require_valid_nominal_inertia(*controller, "Panda");
+  return controller;
 }
 
 template <typename S, typename... Tasks, std::size_t... I>
