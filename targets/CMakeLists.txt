@@ -1,7 +1,7 @@
 # targets/: one folder per executable image. Thin: wiring, no logic.
 
 add_executable(nominal_inertia_tool nominal_inertia_tool/main.cpp)
-target_link_libraries(nominal_inertia_tool PRIVATE osftde::core)
+target_link_libraries(nominal_inertia_tool PRIVATE osftde::offline)
 target_compile_options(nominal_inertia_tool PRIVATE ${OSFTDE_WARNINGS})
 
 # A_bar for the paper's arm, computed offline at build time from the model the

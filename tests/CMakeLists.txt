@@ -14,6 +14,8 @@ target_include_directories(osftde_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_options(osftde_test_support PUBLIC
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=aligned_alloc -Wl,--wrap=posix_memalign)
 
+# One executable per label: fewer links (each one pulls in ASan, UBSan and
+# CppUTest), one ctest entry per TEST all the same.
 function(osftde_add_test_suite target)
   cmake_parse_arguments(A "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT A_TIMEOUT)
@@ -33,30 +35,9 @@ function(osftde_add_test_suite target)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${list_file})
 endfunction()
 
-osftde_add_test_suite(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
-osftde_add_test_suite(test_dynamics LABEL unit SOURCES unit/test_dynamics.cpp)
-osftde_add_test_suite(test_hierarchy LABEL unit SOURCES unit/test_hierarchy.cpp)
-osftde_add_test_suite(test_linalg LABEL unit SOURCES unit/test_linalg.cpp)
-osftde_add_test_suite(test_reference LABEL unit SOURCES unit/test_reference.cpp)
-osftde_add_test_suite(test_spatial LABEL unit SOURCES unit/test_spatial.cpp)
-osftde_add_test_suite(test_gauss LABEL unit SOURCES unit/test_gauss.cpp)
-osftde_add_test_suite(test_controllers LABEL unit SOURCES unit/test_controllers.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_no_allocation LABEL unit SOURCES unit/test_no_allocation.cpp)
-osftde_add_test_suite(test_nominal_inertia LABEL unit SOURCES unit/test_nominal_inertia.cpp LIBS osftde::generated)
-osftde_add_test_suite(test_schedule LABEL unit SOURCES unit/test_schedule.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_control_task LABEL sim SOURCES sim/test_control_task.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_plant LABEL sim SOURCES sim/test_plant.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_gauss_scenario LABEL sim SOURCES sim/test_gauss_scenario.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_spatial_control LABEL sim SOURCES sim/test_spatial_control.cpp LIBS osftde::sim)
-osftde_add_test_suite(test_paper_scenario LABEL sim SOURCES sim/test_paper_scenario.cpp
-                      LIBS osftde::sim osftde::generated)
-
-# URDF in and out. test_urdf reads the fixtures in tests/data.
-osftde_add_test_suite(test_urdf LABEL unit SOURCES unit/test_urdf.cpp LIBS osftde::urdf)
-target_compile_definitions(test_urdf PRIVATE OSFTDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # The generator end to end: at build time urdf_tool exports the built-in models
-# as URDF and imports those files into model headers, which test_urdf_generated
-# compiles and compares with the built-in models.
+# as URDF and imports those files into model headers, which
+# unit/test_urdf_generated.cpp compiles and compares with the built-in models.
 set(urdf_generated_dir ${CMAKE_CURRENT_BINARY_DIR}/urdf_generated)
 set(urdf_generated_headers)
 foreach(model panda paper_3dof_arm)
@@ -72,8 +53,23 @@ foreach(model panda paper_3dof_arm)
     VERBATIM)
   list(APPEND urdf_generated_headers ${header})
 endforeach()
-osftde_add_test_suite(test_urdf_generated LABEL unit SOURCES unit/test_urdf_generated.cpp ${urdf_generated_headers})
-target_include_directories(test_urdf_generated PRIVATE ${urdf_generated_dir})
+
+osftde_add_test_suite(unit_tests LABEL unit
+  SOURCES unit/test_kinematics.cpp unit/test_dynamics.cpp unit/test_hierarchy.cpp unit/test_linalg.cpp
+          unit/test_reference.cpp unit/test_spatial.cpp unit/test_gauss.cpp unit/test_controllers.cpp
+          unit/test_no_allocation.cpp unit/test_nominal_inertia.cpp unit/test_schedule.cpp
+          unit/test_urdf.cpp unit/test_urdf_generated.cpp ${urdf_generated_headers}
+  LIBS osftde::sim osftde::generated osftde::urdf)
+target_include_directories(unit_tests PRIVATE ${urdf_generated_dir})
+# test_urdf reads the fixtures in tests/data.
+set_source_files_properties(unit/test_urdf.cpp PROPERTIES
+  COMPILE_DEFINITIONS OSFTDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+osftde_add_test_suite(sim_tests LABEL sim
+  SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp
+          sim/test_paper_scenario.cpp
+  LIBS osftde::sim osftde::generated)
+
 # urdf_tool on a bad URDF: non-zero exit, the error on stderr.
 add_test(NAME urdf_tool.import_malformed_fails
          COMMAND urdf_tool import ${CMAKE_CURRENT_SOURCE_DIR}/data/malformed.urdf --name bad

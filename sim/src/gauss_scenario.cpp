@@ -6,14 +6,10 @@
 
 #include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osftde.hpp"
-#include "osftde/hal/control_task.hpp"
-#include "osftde/hal/posix_clock.hpp"
-#include "osftde/hal/trace.hpp"
 #include "osftde/models/panda.hpp"
-#include "osftde/nominal_inertia.hpp"
-#include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/in_process_loop.hpp"
+#include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/planar_plant.hpp"
-#include "osftde/sim/virtual_clock.hpp"
 
 namespace osftde::sim {
 
@@ -63,9 +59,9 @@ void quintic_ramp(double s, double& r, double& r_integral, double& r_dot) {
   r_dot = 30.0 * s2 * (1.0 - 2.0 * s + s2);
 }
 
-template <typename Clock, typename Controller>
-void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModels& models,
-                      const GaussScenarioOptions& o, const FigureEight& eight, double end_time, double score_from,
+template <typename Controller>
+void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
+                      const FigureEight& eight, double end_time, double score_from,
                       const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
   SpatialPlant<double, 7>::Config pc;
   pc.model = models.plant;
@@ -73,9 +69,6 @@ void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModel
   pc.substeps = o.substeps;
   SpatialPlant<double, 7> plant(pc);
   plant.reset(o.rest_posture);
-  InProcessBus<double, 7, SpatialPlant<double, 7>> bus(plant);
-  hal::RingTrace<256> trace;
-  hal::ControlTask<decltype(bus), Controller> task(bus, controller, trace, {});
 
   const long steps = static_cast<long>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
@@ -88,8 +81,7 @@ void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModel
   SpatialKinematics<double, 7> kin;
   double sum_squared = 0.0;
   long scored = 0;
-  auto control = [&](std::uint64_t, hal::TimeNs now) {
-    const Vec<double, 7> tau = task.cycle(now, references_at);
+  auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) {
     if (is_fault(task.last_status())) res.faulted = true;
     if (task.last_status() == StepStatus::torque_saturated) ++res.saturated_steps;
     const double t = plant.time();
@@ -103,9 +95,8 @@ void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModel
       ++scored;
       res.max_error_m = std::max(res.max_error_m, std::isfinite(err) ? err : INFINITY);
       if (nominal_inertia) {
-        res.max_tde_energy_norm = std::max(res.max_tde_energy_norm,
-                                           tde_stability_norm<double, 7>(mass_matrix(models.plant, kin),
-                                                                         *nominal_inertia, TdeNorm::energy));
+        res.max_tde_energy_norm =
+            std::max(res.max_tde_energy_norm, tde_energy_norm<double, 7>(mass_matrix(models.plant, kin), *nominal_inertia));
       }
     }
     if (keep_rows) {
@@ -121,14 +112,12 @@ void run_through_loop(Clock& clock, Controller& controller, const GaussCaseModel
       res.rows.push_back(std::move(row));
     }
   };
-  auto supervision = [&](std::uint64_t, hal::TimeNs now) { task.supervise(now); };
-  auto telemetry = [&](std::uint64_t, hal::TimeNs) {};
-  hal::CyclicExecutive<Clock, 3, decltype(control), decltype(supervision), decltype(telemetry)> loop(
-      clock, kGaussSchedule, trace, control, supervision, telemetry);
-  loop.run(static_cast<std::uint64_t>(steps) + 1);
+  ScenarioClock clock(/*realtime=*/false);
+  const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, kGaussSchedule,
+                                                      static_cast<std::uint64_t>(steps) + 1, references_at, after_cycle);
   res.rms_error_m = scored > 0 ? std::sqrt(sum_squared / static_cast<double>(scored)) : 0.0;
   if (!std::isfinite(res.rms_error_m)) res.rms_error_m = INFINITY;
-  res.safe_stop = task.stopped();
+  res.safe_stop = stats.safe_stop;
 }
 }  // namespace
 
@@ -233,12 +222,11 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   eight.centre = kin.tool_position;
   eight.height = o.height;
   eight.width = o.width;
-  eight.omega = 2.0 * M_PI / cycle_time;
+  eight.omega = 2.0 * kPi / cycle_time;
   eight.settle = o.settle_time;
   eight.ramp = o.ramp_time;
   const double score_from = o.settle_time + o.ramp_time;
   const double end_time = score_from + o.scored_cycles * cycle_time;
-  VirtualClock clock;
   if (which == GaussScenarioController::osftde) {
     Osftde::Config c;
     c.kinematics = models.controller;
@@ -248,8 +236,7 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
     c.torque_limit = o.torque_limit;
     c.posture = posture(o);
     Osftde controller(c);
-    run_through_loop(clock, controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows,
-                     res);
+    run_through_loop(controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows, res);
   } else {
     Gauss::Config c;
     c.model = models.controller;
@@ -260,7 +247,7 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
     c.posture = posture(o);
     c.torque_limit = o.torque_limit;
     Gauss controller(c);
-    run_through_loop(clock, controller, models, o, eight, end_time, score_from, nullptr, keep_rows, res);
+    run_through_loop(controller, models, o, eight, end_time, score_from, nullptr, keep_rows, res);
   }
   return res;
 }

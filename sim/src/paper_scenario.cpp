@@ -6,13 +6,9 @@
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
-#include "osftde/nominal_inertia.hpp"
-#include "osftde/hal/control_task.hpp"
-#include "osftde/hal/cyclic_executive.hpp"
-#include "osftde/hal/posix_clock.hpp"
-#include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/in_process_loop.hpp"
+#include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/planar_plant.hpp"
-#include "osftde/sim/virtual_clock.hpp"
 
 namespace osftde::sim {
 
@@ -24,7 +20,7 @@ using Osf = OsfController<Arm, EndEffectorPositionTask, EndEffectorOrientationTa
 using Pinv = PseudoInverseController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
 using Refs = Osftde::References;
 using Gains = Osftde::Gains;
-constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kRadToDeg = 180.0 / kPi;
 
 Gains make_gains(const PaperScenarioOptions& o) {
   Gains g;
@@ -88,8 +84,8 @@ constexpr hal::StaticSchedule<3> kPaperSchedule{
     1'000'000, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};
 static_assert(kPaperSchedule.valid(), "the paper scenario's schedule must fit its tick");
 
-template <typename Clock, typename Controller>
-void run_through_loop(Clock& clock, Controller& controller, PaperController which, PaperModelError err,
+template <typename Controller>
+void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
                       const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
                       bool keep_rows, PaperCaseResult& res) {
   PlanarPlant<double, 3>::Config pc;
@@ -98,14 +94,11 @@ void run_through_loop(Clock& clock, Controller& controller, PaperController whic
   pc.substeps = o.substeps;
   PlanarPlant<double, 3> plant(pc);
   plant.reset(o.initial_posture);
-  InProcessBus<double, 3> bus(plant);
-  hal::RingTrace<256> trace;
-  hal::ControlTask<InProcessBus<double, 3>, Controller> task(bus, controller, trace, {});
 
   PlanarKinematics<double, 3> kin;
   forward_kinematics(models.plant, o.initial_posture, kin);
   const Vec<double, 3> pose0 = end_effector_pose(kin);
-  const OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * M_PI / o.swing_period};
+  const OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * kPi / o.swing_period};
   const Mat<double, 3, 3> nominal_inertia = nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity());
 
   res.controller = which;
@@ -127,8 +120,7 @@ void run_through_loop(Clock& clock, Controller& controller, PaperController whic
     return refs;
   };
 
-  auto control = [&](std::uint64_t, hal::TimeNs now) {
-    const Vec<double, 3> tau = task.cycle(now, references_at);
+  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
     if (is_fault(task.last_status())) res.faulted = true;
     const double t = plant.time();
     forward_kinematics(models.plant, plant.q(), kin);
@@ -137,10 +129,8 @@ void run_through_loop(Clock& clock, Controller& controller, PaperController whic
     const double phi_err = wrap_angle(phi_d - pose(2)) * kRadToDeg;
     if (t >= o.settle_time - 0.5 * o.period) {
       const Mat<double, 3, 3> a_true = mass_matrix(models.plant, kin);
-      res.max_tde_energy_norm =
-          std::max(res.max_tde_energy_norm, tde_stability_norm<double, 3>(a_true, nominal_inertia, TdeNorm::energy));
-      res.max_tde_norm2 =
-          std::max(res.max_tde_norm2, tde_stability_norm<double, 3>(a_true, nominal_inertia, TdeNorm::norm2));
+      res.max_tde_energy_norm = std::max(res.max_tde_energy_norm, tde_energy_norm<double, 3>(a_true, nominal_inertia));
+      res.max_tde_norm2 = std::max(res.max_tde_norm2, tde_norm2<double, 3>(a_true, nominal_inertia));
       res.max_ee_deviation_m = std::max(res.max_ee_deviation_m, dev);
       res.max_orientation_error_deg = std::max(res.max_orientation_error_deg, std::abs(phi_err));
       if (!std::isfinite(dev)) res.max_ee_deviation_m = INFINITY;
@@ -152,53 +142,39 @@ void run_through_loop(Clock& clock, Controller& controller, PaperController whic
                           pose(2), phi_d, phi_err});
     }
   };
-  auto supervision = [&](std::uint64_t, hal::TimeNs now) { task.supervise(now); };
-  auto telemetry = [&](std::uint64_t, hal::TimeNs) {};
-  hal::CyclicExecutive<Clock, 3, decltype(control), decltype(supervision), decltype(telemetry)> loop(
-      clock, kPaperSchedule, trace, control, supervision, telemetry);
-  if (o.realtime) loop.set_report_stream(stdout);  // at the end, and on SIGUSR1
-  loop.run(static_cast<std::uint64_t>(steps) + 1);
-  res.safe_stop = task.stopped();
-  res.loop = loop.counters();
-  res.wakeup_latency = loop.wakeup_latency();
-  res.control_compute = loop.task_compute(0);
-}
-
-template <typename Clock>
-void run_with_clock(Clock& clock, PaperController which, PaperModelError err, const PaperScenarioOptions& o,
-                    const NominalInertia& nominal, bool keep_rows, PaperCaseResult& res) {
-  const PaperCaseModels models = paper_case_models(err, o.relative_error);
-  const Gains gains = make_gains(o);
-  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
-  switch (which) {
-    case PaperController::osftde: {
-      Osftde c({models.controller_inertia, nominal.inverse, o.period, gains, limit});
-      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
-      break;
-    }
-    case PaperController::osf: {
-      Osf c({models.controller_inertia, models.controller_nonlinear, gains, limit});
-      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
-      break;
-    }
-    case PaperController::pseudo_inverse: {
-      Pinv c({models.controller_nonlinear, gains, limit});
-      run_through_loop(clock, c, which, err, o, models, nominal, keep_rows, res);
-      break;
-    }
-  }
+  ScenarioClock clock(o.realtime);
+  const InProcessRunStats stats =
+      run_in_process_loop(clock, plant, controller, kPaperSchedule, static_cast<std::uint64_t>(steps) + 1,
+                          references_at, after_cycle, o.realtime ? stdout : nullptr);
+  res.safe_stop = stats.safe_stop;
+  res.loop = stats.loop;
+  res.wakeup_latency = stats.wakeup_latency;
+  res.control_compute = stats.control_compute;
 }
 }  // namespace
 
 PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const PaperScenarioOptions& o,
                                const NominalInertia& nominal, bool keep_rows) {
   PaperCaseResult res;
-  if (o.realtime) {
-    hal::PosixClock clock;
-    run_with_clock(clock, which, err, o, nominal, keep_rows, res);
-  } else {
-    VirtualClock clock;
-    run_with_clock(clock, which, err, o, nominal, keep_rows, res);
+  const PaperCaseModels models = paper_case_models(err, o.relative_error);
+  const Gains gains = make_gains(o);
+  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
+  switch (which) {
+    case PaperController::osftde: {
+      Osftde c({models.controller_inertia, nominal.inverse, o.period, gains, limit});
+      run_through_loop(c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
+    case PaperController::osf: {
+      Osf c({models.controller_inertia, models.controller_nonlinear, gains, limit});
+      run_through_loop(c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
+    case PaperController::pseudo_inverse: {
+      Pinv c({models.controller_nonlinear, gains, limit});
+      run_through_loop(c, which, err, o, models, nominal, keep_rows, res);
+      break;
+    }
   }
   return res;
 }

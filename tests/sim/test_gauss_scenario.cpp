@@ -21,7 +21,7 @@ TEST(GaussScenario, FigureEightDerivativesAndSize) {
   e.centre = Vec<double, 3>(0.3, 0.0, 0.5);
   e.height = 0.05;
   e.width = 0.1;
-  e.omega = 2.0 * M_PI / 4.0;
+  e.omega = 2.0 * kPi / 4.0;
   e.settle = 0.5;
   e.ramp = 2.0;
   const double h = 1e-5;

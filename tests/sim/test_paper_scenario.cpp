@@ -2,7 +2,7 @@
 // test of the whole chain: offline A_bar, controllers, plant.
 #include <algorithm>
 
-#include "osftde/nominal_inertia.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"

@@ -81,7 +81,7 @@ TEST(Plant, EncoderQuantisationAndDifferentiatedVelocity) {
   c.sensor.velocity_from_positions = true;
   Plant p(c);
   p.reset(Vec<double, 3>(0.3001, 0.8, -0.4), Vec<double, 3>(0.2, 0.0, 0.0));
-  const double step = 2 * M_PI / 4096;
+  const double step = 2 * kPi / 4096;
   const auto m0 = p.measure();
   p.step(Vec<double, 3>::Zero());
   const auto m1 = p.measure();

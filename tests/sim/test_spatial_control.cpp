@@ -27,7 +27,7 @@ TEST(SpatialControl, OsftdeFourLevelsOnThePandaHoldsThePoseAndUsesTheNullSpace) 
     belief.mass[i] *= i % 2 ? 0.9 : 1.1;
     belief.inertia[i] *= i % 2 ? 0.9 : 1.1;
   }
-  const Vec<double, 7> q0 = (Vec<double, 7>() << 0.0, -M_PI / 4, 0.0, -3 * M_PI / 4, 0.0, M_PI / 2, M_PI / 4).finished();
+  const Vec<double, 7> q0 = (Vec<double, 7>() << 0.0, -kPi / 4, 0.0, -3 * kPi / 4, 0.0, kPi / 2, kPi / 4).finished();
   SpatialKinematics<double, 7> kin;
   forward_kinematics(belief, q0, kin);
   Controller::Config c;

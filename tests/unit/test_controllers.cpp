@@ -36,7 +36,7 @@ Mat<double, 3, 3> inertia_at(const Arm3& m, const Vec<double, 3>& q) {
   return mass_matrix(m, k);
 }
 
-const Vec<double, 3> kPosture(30.0 * M_PI / 180, 60.0 * M_PI / 180, 30.0 * M_PI / 180);
+const Vec<double, 3> kPosture(30.0 * kPi / 180, 60.0 * kPi / 180, 30.0 * kPi / 180);
 }  // namespace
 
 TEST_GROUP(Controllers){};

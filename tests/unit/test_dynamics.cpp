@@ -51,7 +51,7 @@ template <int N>
 void check_crba_against_rnea(const PlanarChain<double, N>& m, unsigned seed) {
   std::mt19937 rng(seed);
   for (int trial = 0; trial < 20; ++trial) {
-    const Vec<double, N> q = random_vec<N>(rng, -M_PI, M_PI);
+    const Vec<double, N> q = random_vec<N>(rng, -kPi, kPi);
     const Vec<double, N> qd = random_vec<N>(rng, -3.0, 3.0);
     const Vec<double, N> qdd = random_vec<N>(rng, -10.0, 10.0);
     PlanarKinematics<double, N> k;
@@ -79,7 +79,7 @@ TEST(Dynamics, TwoLinkMatchesLagrangianClosedForm) {
   const PlanarChain<double, 2> m = two_link_model(cf);
   std::mt19937 rng(11);
   for (int trial = 0; trial < 50; ++trial) {
-    const Vec<double, 2> q = random_vec<2>(rng, -M_PI, M_PI);
+    const Vec<double, 2> q = random_vec<2>(rng, -kPi, kPi);
     const Vec<double, 2> qd = random_vec<2>(rng, -4.0, 4.0);
     PlanarKinematics<double, 2> k;
     forward_kinematics(m, q, k);
@@ -109,7 +109,7 @@ TEST(Dynamics, PowerBalanceMatchesEnergyDerivative) {
   std::mt19937 rng(23);
   const double h = 1e-6;
   for (int trial = 0; trial < 10; ++trial) {
-    const Vec<double, 3> q = random_vec<3>(rng, -M_PI, M_PI);
+    const Vec<double, 3> q = random_vec<3>(rng, -kPi, kPi);
     const Vec<double, 3> qd = random_vec<3>(rng, -2.0, 2.0);
     const Vec<double, 3> qdd = random_vec<3>(rng, -5.0, 5.0);
     auto energy = [&](double t) {

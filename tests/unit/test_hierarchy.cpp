@@ -34,7 +34,7 @@ void load_tasks(H3& h, const PlanarChain<double, N>& m, const Vec<double, N>& q)
   h.level<2>().jacobian = j_mid;
 }
 void load_random_tasks(std::mt19937& rng, H3& h, const PlanarChain<double, N>& m) {
-  load_tasks(h, m, random_vec<N>(rng, -M_PI, M_PI));
+  load_tasks(h, m, random_vec<N>(rng, -kPi, kPi));
 }
 
 // Second algorithm for one level: the textbook recursion with the projector

@@ -29,7 +29,7 @@ void check_jacobian_against_finite_differences(const PlanarChain<double, N>& m, 
   std::mt19937 rng(seed);
   const double h = 1e-6;
   for (int trial = 0; trial < 20; ++trial) {
-    const Vec<double, N> q = random_vec<N>(rng, -M_PI, M_PI);
+    const Vec<double, N> q = random_vec<N>(rng, -kPi, kPi);
     Mat<double, 3, N> fd;
     for (int j = 0; j < N; ++j) {
       Vec<double, N> dq = Vec<double, N>::Zero();
@@ -45,7 +45,7 @@ void check_jdot_qdot_against_finite_differences(const PlanarChain<double, N>& m,
   std::mt19937 rng(seed);
   const double h = 1e-6;
   for (int trial = 0; trial < 20; ++trial) {
-    const Vec<double, N> q = random_vec<N>(rng, -M_PI, M_PI);
+    const Vec<double, N> q = random_vec<N>(rng, -kPi, kPi);
     const Vec<double, N> qd = random_vec<N>(rng, -2.0, 2.0);
     // d/dt J(q(t)) along q-dot, times q-dot.
     const Vec<double, 3> fd =

@@ -7,7 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
-#include "osftde/nominal_inertia.hpp"
+#include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"

@@ -108,7 +108,7 @@ TEST(Spatial, PlanarSpecialCaseMatchesPlanarModel) {
   const SpatialChain<double, 4> s = models::planar_as_spatial(p);
   std::mt19937 rng(72);
   for (int trial = 0; trial < 10; ++trial) {
-    const Vec<double, 4> q = random_vec<4>(rng, -M_PI, M_PI);
+    const Vec<double, 4> q = random_vec<4>(rng, -kPi, kPi);
     const Vec<double, 4> qd = random_vec<4>(rng, -2, 2);
     PlanarKinematics<double, 4> kp;
     forward_kinematics(p, q, kp);

@@ -120,7 +120,7 @@ SpatialChain<double, 7> fixture_unfolded() {
       i1);
   set(2, JointType::revolute, rpy(0.3, 0.2, 0.1), Vec3<double>(0, 0.05, 0.3), z, 0.5, Vec3<double>(0, 0, 0.05), id,
       Vec3<double>(0.001, 0.001, 0.0005).asDiagonal());
-  set(3, JointType::revolute, rpy(0, M_PI / 2, 0), Vec3<double>(0.1, 0, 0), Vec3<double>::UnitY(), 1.5,
+  set(3, JointType::revolute, rpy(0, kPi / 2, 0), Vec3<double>(0.1, 0, 0), Vec3<double>::UnitY(), 1.5,
       Vec3<double>(0.15, 0, 0), id, i2);
   set(4, JointType::revolute, cam_r, cam_p, z, 0.2, Vec3<double>(0.01, 0, 0), rpy(0, 0.4, 0),
       Vec3<double>(0.0002, 0.0003, 0.0004).asDiagonal());
@@ -246,7 +246,7 @@ TEST(Urdf, PlanarModelsExportAndImportWithThePlanarDynamics) {
   CHECK(max_abs_diff(s.value.gravity, Vec3<double>(0, 0, -9.81)) < 1e-15);
   std::mt19937 rng(83);
   for (int trial = 0; trial < 10; ++trial) {
-    const Vec<double, 3> q = random_vec<3>(rng, -M_PI, M_PI), qd = random_vec<3>(rng, -2, 2), qdd = random_vec<3>(rng, -5, 5);
+    const Vec<double, 3> q = random_vec<3>(rng, -kPi, kPi), qd = random_vec<3>(rng, -2, 2), qdd = random_vec<3>(rng, -5, 5);
     PlanarKinematics<double, 3> kp;
     forward_kinematics(arm, q, kp);
     SpatialKinematics<double, 3> ks;

@@ -54,7 +54,7 @@ TEST(UrdfGenerated, PaperArmHeaderHasThePlanarDynamics) {
   const SpatialChain<double, 3> s = models::paper_3dof_arm_from_urdf<double>();
   std::mt19937 rng(92);
   for (int trial = 0; trial < 10; ++trial) {
-    const Vec<double, 3> q = random_vec<3>(rng, -M_PI, M_PI), qd = random_vec<3>(rng, -2, 2);
+    const Vec<double, 3> q = random_vec<3>(rng, -kPi, kPi), qd = random_vec<3>(rng, -2, 2);
     PlanarKinematics<double, 3> kp;
     forward_kinematics(arm, q, kp);
     SpatialKinematics<double, 3> ks;

@@ -4,11 +4,12 @@
 // torque is clamped to the joint limits and reported as saturated.
 #pragma once
 
-#include <cstdint>
+#include <tuple>
 
 #include "osftde/planar_tasks.hpp"
 #include "osftde/spatial_tasks.hpp"
 #include "osftde/reference.hpp"
+#include "osftde/step_types.hpp"
 #include "osftde/types.hpp"
 
 namespace osftde {
@@ -26,47 +27,6 @@ template <typename Scalar, int N>
 struct model_traits<SpatialChain<Scalar, N>> {
   using Context = SpatialTaskContext<Scalar, N>;
   using Kinematics = SpatialKinematics<Scalar, N>;
-};
-
-// Joint state as a drive measures it: positions and velocities, sampled.
-template <typename Scalar, int N>
-struct JointMeasurement {
-  Vec<Scalar, N> q = Vec<Scalar, N>::Zero();
-  Vec<Scalar, N> qd = Vec<Scalar, N>::Zero();
-};
-
-enum class StepStatus : std::uint8_t {
-  ok = 0,
-  torque_saturated,           // at least one joint clamped to its limit
-  singular_task,              // a task lost rank; its force along the lost direction is zero
-  fault_invalid_measurement,  // NaN/inf in q or q-dot: zero torque, latched
-  fault_invalid_reference,    // NaN/inf in a task reference: zero torque, latched
-  fault_non_finite_torque,    // the law produced NaN/inf: zero torque, latched
-  fault_invalid_model,        // the controller's model inertia is not positive definite: zero torque, latched
-};
-
-inline bool is_fault(StepStatus s) {
-  return s == StepStatus::fault_invalid_measurement || s == StepStatus::fault_invalid_reference ||
-         s == StepStatus::fault_non_finite_torque || s == StepStatus::fault_invalid_model;
-}
-
-inline const char* to_string(StepStatus s) {
-  switch (s) {
-    case StepStatus::ok: return "ok";
-    case StepStatus::torque_saturated: return "torque_saturated";
-    case StepStatus::singular_task: return "singular_task";
-    case StepStatus::fault_invalid_measurement: return "fault_invalid_measurement";
-    case StepStatus::fault_invalid_reference: return "fault_invalid_reference";
-    case StepStatus::fault_non_finite_torque: return "fault_non_finite_torque";
-    case StepStatus::fault_invalid_model: return "fault_invalid_model";
-  }
-  return "unknown";
-}
-
-template <typename Scalar, int N>
-struct StepOutput {
-  Vec<Scalar, N> torque = Vec<Scalar, N>::Zero();  // Gamma, to be applied from now to the next step
-  StepStatus status = StepStatus::ok;
 };
 
 // Joint-posture behaviour in the null space left by all tasks (no task inertia
@@ -160,6 +120,31 @@ class SafetyGuard {
  private:
   Vec<Scalar, N> limit_;
   StepStatus fault_ = StepStatus::ok;
+};
+
+// What every controller shares: its scalar and size, the per-task reference
+// and gain tuples, and the safety guard (fault latch, torque limits). Each
+// controller derives from it and defines its own step().
+template <typename Model, typename... Tasks>
+class ControllerBase {
+ public:
+  using Scalar = typename Model::ScalarType;
+  static constexpr int N = Model::dof;
+  using References = TaskReferences<Scalar, Tasks...>;
+  using Gains = TaskGains<Scalar, Tasks...>;
+
+  void reset() { guard_.reset(); }
+  bool faulted() const { return guard_.faulted(); }
+
+ protected:
+  explicit ControllerBase(const Vec<Scalar, N>& torque_limit) : guard_(torque_limit) {}
+
+  // The inputs' check before the law runs; false (zero torque, fault latched) on a fault.
+  bool admit(const JointMeasurement<Scalar, N>& m, const References& refs, StepOutput<Scalar, N>& out) {
+    return guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out);
+  }
+
+  SafetyGuard<Scalar, N> guard_;
 };
 
 }  // namespace osftde

@@ -63,13 +63,16 @@ void task_errors(const Context& ctx, const Mat<Scalar, Task::dim, N>& jacobian, 
   velocity_error = ref.velocity - velocity;
 }
 
-// The same for level I of a hierarchy.
-template <typename Task, typename Context, typename Ref, typename Scalar, int N>
-void task_errors(const Context& ctx, const TaskLevel<Scalar, N, Task::dim>& level, const Ref& ref,
-                 const Vec<Scalar, N>& qd,
-                 Vec<Scalar, Task::dim>& position_error, Vec<Scalar, Task::dim>& velocity,
-                 Vec<Scalar, Task::dim>& velocity_error) {
-  task_errors<Task>(ctx, level.jacobian, ref, qd, position_error, velocity, velocity_error);
+// The reference acceleration x**_i of eq. (21) for a task with Jacobian J_i:
+// the task's position and velocity errors, then the PD law with its gains.
+template <typename Task, typename Context, typename Scalar, int N>
+Vec<Scalar, Task::dim> task_reference_acceleration(const Context& ctx, const Mat<Scalar, Task::dim, N>& jacobian,
+                                                   const TaskReference<Scalar, Task::dim>& ref,
+                                                   const PositionGains<Scalar, Task::dim>& gains,
+                                                   const Vec<Scalar, N>& qd) {
+  Vec<Scalar, Task::dim> e, xd, ed;
+  task_errors<Task>(ctx, jacobian, ref, qd, e, xd, ed);
+  return position_reference_acceleration(gains, ref.acceleration, ed, e);  // (21)
 }
 
 }  // namespace osftde

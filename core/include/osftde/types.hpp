@@ -15,6 +15,9 @@ using Mat = Eigen::Matrix<Scalar, Rows, Cols>;
 template <typename Scalar>
 using Vec2 = Vec<Scalar, 2>;
 
+// pi as a constant of the language (M_PI is POSIX, absent under a strict newlib).
+inline constexpr double kPi = 3.14159265358979323846;
+
 // True when every coefficient is finite (no NaN, no infinity). x * 0 is 0 for
 // a finite x and NaN for NaN or +-inf, so the sum is 0 exactly when all are
 // finite (no overflow, unlike summing x itself). Branch-free and vectorised:

@@ -17,8 +17,6 @@
 #include <tuple>
 #include <utility>
 
-#include <Eigen/Cholesky>
-
 #include "osftde/controller_common.hpp"
 #include "osftde/gauss.hpp"
 #include "osftde/task_stack.hpp"
@@ -26,14 +24,16 @@
 namespace osftde {
 
 template <typename Model, typename... Tasks>
-class GaussController {
+class GaussController : public ControllerBase<Model, Tasks...> {
+  using Base = ControllerBase<Model, Tasks...>;
+
  public:
-  using Scalar = typename Model::ScalarType;
-  static constexpr int N = Model::dof;
+  using typename Base::Gains;
+  using typename Base::References;
+  using typename Base::Scalar;
+  using Base::N;
   static constexpr int K = (Tasks::dim + ...);  // rows of the stacked task
   using Context = typename model_traits<Model>::Context;
-  using References = TaskReferences<Scalar, Tasks...>;
-  using Gains = TaskGains<Scalar, Tasks...>;
 
   struct Config {
     Model model;  // M(q), C + G, J and J-dot q-dot are computed from this
@@ -44,56 +44,12 @@ class GaussController {
     PseudoInverseSettings<Scalar> pseudo_inverse{};
   };
 
-  explicit GaussController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+  explicit GaussController(const Config& config) : Base(config.torque_limit), config_(config) {}
 
-  void reset() { guard_.reset(); }
   const Config& config() const { return config_; }
-  bool faulted() const { return guard_.faulted(); }
   const Context& context() const { return context_; }
 
-  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
-    StepOutput<Scalar, N> out;
-    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
-    update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, context_);
-
-    Mat<Scalar, K, N> a;  // A = J (29)
-    Vec<Scalar, K> b;     // b (30)
-    stack_tasks(m.qd, refs, a, b, std::index_sequence_for<Tasks...>{});
-
-    const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, context_.kin);  // M(q)
-    Mat<Scalar, N, N> inertia_inverse;
-    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-      guard_.trip(StepStatus::fault_invalid_model, out);
-      return out;
-    }
-    const Vec<Scalar, N> c_plus_g = nonlinear_effects(config_.model, context_.kin, m.qd);  // C + G = -F
-    Vec<Scalar, N> u0 = Vec<Scalar, N>::Zero();
-    if (config_.posture.enabled) u0 = inertia * config_.posture.acceleration(m.q, m.qd);  // Sec. IV
-    const Vec<Scalar, N> u1 = u0 + c_plus_g;
-
-    Vec<Scalar, N> u;
-    int lost = 0;
-    switch (config_.metric) {
-      case GaussMetric::inverse_inertia_squared:
-        lost = resolved_acceleration_control_law<Scalar, N, K>(inertia, inertia_inverse, a, b, u0, c_plus_g, u,
-                                                               config_.pseudo_inverse);  // (31)
-        break;
-      case GaussMetric::inverse_inertia:
-        lost = operational_space_control_law<Scalar, N, K>(inertia_inverse, a, b, u0, c_plus_g, u,
-                                                           config_.pseudo_inverse);  // (32)
-        break;
-      case GaussMetric::identity:
-        lost = identity_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, u,
-                                                         config_.pseudo_inverse);  // (33)
-        break;
-      case GaussMetric::inverse_torque_limit:
-        lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g,
-                                                             config_.torque_limit, u, config_.pseudo_inverse);
-        break;
-    }
-    guard_.finish(u, lost > 0, out);
-    return out;
-  }
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
 
  private:
   static constexpr std::array<int, sizeof...(Tasks)> dims_{Tasks::dim...};
@@ -103,6 +59,7 @@ class GaussController {
     return o;
   }
 
+  // A = J (29) and b (30), one block of rows per task.
   template <std::size_t... I>
   void stack_tasks(const Vec<Scalar, N>& qd, const References& refs, Mat<Scalar, K, N>& a, Vec<Scalar, K>& b,
                    std::index_sequence<I...>) {
@@ -114,18 +71,66 @@ class GaussController {
     using Task = std::tuple_element_t<I, std::tuple<Tasks...>>;
     constexpr int M = Task::dim;
     constexpr int row = offset(I);
-    const auto& ref = std::get<I>(refs);
     const Mat<Scalar, M, N> j = Task::jacobian(context_);
-    Vec<Scalar, M> e, xd, ed;
-    task_errors<Task>(context_, j, ref, qd, e, xd, ed);
-    const Vec<Scalar, M> x_star = position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);
+    const Vec<Scalar, M> x_star =
+        task_reference_acceleration<Task>(context_, j, std::get<I>(refs), std::get<I>(config_.gains), qd);  // (25)
     a.template middleRows<M>(row) = j;
     b.template segment<M>(row) = end_effector_task_b<Scalar, M>(x_star, Task::jdot_qdot(context_));  // (30)
   }
 
+  using Base::guard_;
   Config config_;
-  SafetyGuard<Scalar, N> guard_;
   Context context_{};
 };
+
+// Out of the class (not inline): the shipped configurations are compiled once.
+template <typename Model, typename... Tasks>
+auto GaussController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
+    -> StepOutput<Scalar, N> {
+  StepOutput<Scalar, N> out;
+  if (!this->admit(m, refs, out)) return out;
+  update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, context_);
+
+  Mat<Scalar, K, N> a;  // A = J (29)
+  Vec<Scalar, K> b;     // b (30)
+  stack_tasks(m.qd, refs, a, b, std::index_sequence_for<Tasks...>{});
+
+  const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, context_.kin);  // M(q)
+  Mat<Scalar, N, N> inertia_inverse;
+  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+    guard_.trip(StepStatus::fault_invalid_model, out);
+    return out;
+  }
+  const Vec<Scalar, N> c_plus_g = nonlinear_effects(config_.model, context_.kin, m.qd);  // C + G = -F
+  Vec<Scalar, N> u0 = Vec<Scalar, N>::Zero();
+  if (config_.posture.enabled) u0 = inertia * config_.posture.acceleration(m.q, m.qd);  // Sec. IV
+  const Vec<Scalar, N> u1 = u0 + c_plus_g;
+
+  Vec<Scalar, N> u;
+  int lost = 0;
+  switch (config_.metric) {
+    case GaussMetric::inverse_inertia_squared:
+      lost = resolved_acceleration_control_law<Scalar, N, K>(inertia, inertia_inverse, a, b, u0, c_plus_g, u,
+                                                             config_.pseudo_inverse);  // (31)
+      break;
+    case GaussMetric::inverse_inertia:
+      lost = operational_space_control_law<Scalar, N, K>(inertia_inverse, a, b, u0, c_plus_g, u,
+                                                         config_.pseudo_inverse);  // (32)
+      break;
+    case GaussMetric::identity:
+      lost = identity_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, u,
+                                                       config_.pseudo_inverse);  // (33)
+      break;
+    case GaussMetric::inverse_torque_limit:
+      lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g,
+                                                           config_.torque_limit, u, config_.pseudo_inverse);
+      break;
+  }
+  guard_.finish(u, lost > 0, out);
+  return out;
+}
+
+// The configurations the product ships, compiled once (core/src/instances_*.cpp).
+extern template class GaussController<SpatialChain<double, 7>, ToolPositionTask>;
 
 }  // namespace osftde

@@ -15,7 +15,6 @@
 // Friction (eta_hat) and contact forces (F_ei) are not modelled here.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <tuple>
 
 #include "osftde/controller_common.hpp"
@@ -24,13 +23,15 @@
 namespace osftde {
 
 template <typename Model, typename... Tasks>
-class OsfController {
+class OsfController : public ControllerBase<Model, Tasks...> {
+  using Base = ControllerBase<Model, Tasks...>;
+
  public:
-  using Scalar = typename Model::ScalarType;
-  static constexpr int N = Model::dof;
+  using typename Base::Gains;
+  using typename Base::References;
+  using typename Base::Scalar;
+  using Base::N;
   using Stack = TaskStack<Model, Tasks...>;
-  using References = TaskReferences<Scalar, Tasks...>;
-  using Gains = TaskGains<Scalar, Tasks...>;
 
   struct Config {
     Model inertia_model;    // A_hat(q) is computed from this
@@ -40,60 +41,65 @@ class OsfController {
     NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
   };
 
-  explicit OsfController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+  explicit OsfController(const Config& config) : Base(config.torque_limit), config_(config) {}
 
-  void reset() { guard_.reset(); }
   const Stack& stack() const { return stack_; }
-  bool faulted() const { return guard_.faulted(); }
 
-  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
-    StepOutput<Scalar, N> out;
-    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
-    update_task_context(config_.inertia_model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
-    stack_.load_jacobians();
-
-    const Mat<Scalar, N, N> inertia = mass_matrix(config_.inertia_model, stack_.context.kin);  // A_hat(q)
-    Mat<Scalar, N, N> inertia_inverse;
-    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-      guard_.trip(StepStatus::fault_invalid_model, out);
-      return out;
-    }
-    stack_.hierarchy.update(inertia_inverse);
-    const Vec<Scalar, N> nonlinear = nonlinear_effects(config_.nonlinear_model, stack_.context.kin, m.qd);  // b + g
-
-    Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
-    Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();
-    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
-      constexpr int I = decltype(index)::value;
-      using Task = typename Stack::template Task<I>;
-      constexpr int M = Task::dim;
-      const auto& ref = std::get<I>(refs);
-      Vec<Scalar, M> e, xd, ed;
-      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
-      const Vec<Scalar, M> x_star =
-          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);  // (21)
-      const Vec<Scalar, M> a =
-          x_star - Task::jdot_qdot(stack_.context) - level.jacobian * higher_priority_acceleration;
-      const Vec<Scalar, M> force =
-          level.task_inertia * a + level.dynamically_consistent_inverse.transpose() * nonlinear;  // (35)-(36)
-      tau.noalias() += level.task_consistent_jacobian.transpose() * force;                      // (34)
-      higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
-    });
-    if (config_.posture.enabled) {
-      // Null-space posture behaviour with full model compensation there:
-      //   Gamma += N_prev(k+1)^T [A_hat (K_P0 (q_rest - q) - K_D0 q-dot) + b + g]
-      // (with one task this is the Gauss law with N = M^-1, eq. 32 of Peters et al.).
-      const Vec<Scalar, N> posture_force = inertia * config_.posture.acceleration(m.q, m.qd) + nonlinear;
-      tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
-    }
-    guard_.finish(tau, stack_.any_singular(), out);
-    return out;
-  }
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
 
  private:
+  using Base::guard_;
   Config config_;
-  SafetyGuard<Scalar, N> guard_;
   Stack stack_{};
 };
+
+// Out of the class (not inline): the shipped configurations are compiled once.
+template <typename Model, typename... Tasks>
+auto OsfController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
+    -> StepOutput<Scalar, N> {
+  StepOutput<Scalar, N> out;
+  if (!this->admit(m, refs, out)) return out;
+  update_task_context(config_.inertia_model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
+  stack_.load_jacobians();
+
+  const Mat<Scalar, N, N> inertia = mass_matrix(config_.inertia_model, stack_.context.kin);  // A_hat(q)
+  Mat<Scalar, N, N> inertia_inverse;
+  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+    guard_.trip(StepStatus::fault_invalid_model, out);
+    return out;
+  }
+  stack_.hierarchy.update(inertia_inverse);
+  const Vec<Scalar, N> nonlinear = nonlinear_effects(config_.nonlinear_model, stack_.context.kin, m.qd);  // b + g
+
+  Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();
+  stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+    constexpr int I = decltype(index)::value;
+    using Task = typename Stack::template Task<I>;
+    constexpr int M = Task::dim;
+    const Vec<Scalar, M> x_star = task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
+                                                                    std::get<I>(config_.gains), m.qd);  // (21)
+    const Vec<Scalar, M> a =
+        x_star - Task::jdot_qdot(stack_.context) - level.jacobian * higher_priority_acceleration;
+    const Vec<Scalar, M> force =
+        level.task_inertia * a + level.dynamically_consistent_inverse.transpose() * nonlinear;  // (35)-(36)
+    tau.noalias() += level.task_consistent_jacobian.transpose() * force;                      // (34)
+    higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
+  });
+  if (config_.posture.enabled) {
+    // Null-space posture behaviour with full model compensation there:
+    //   Gamma += N_prev(k+1)^T [A_hat (K_P0 (q_rest - q) - K_D0 q-dot) + b + g]
+    // (with one task this is the Gauss law with N = M^-1, eq. 32 of Peters et al.).
+    const Vec<Scalar, N> posture_force = inertia * config_.posture.acceleration(m.q, m.qd) + nonlinear;
+    tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
+  }
+  guard_.finish(tau, stack_.any_singular(), out);
+  return out;
+}
+
+// The configurations the product ships, compiled once (core/src/instances_*.cpp).
+extern template class OsfController<PlanarChain<double, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+extern template class OsfController<SpatialChain<double, 7>, ToolPositionTask>;
+extern template class OsfController<SpatialChain<double, 7>, ToolPositionTask, ToolOrientationTask>;
 
 }  // namespace osftde

@@ -45,17 +45,20 @@
 namespace osftde {
 
 template <typename Model, typename... Tasks>
-class OsftdeController {
+class OsftdeController : public ControllerBase<Model, Tasks...> {
+  using Base = ControllerBase<Model, Tasks...>;
+
  public:
-  using Scalar = typename Model::ScalarType;
-  static constexpr int N = Model::dof;
+  using typename Base::Gains;
+  using typename Base::References;
+  using typename Base::Scalar;
+  using Base::N;
   using Stack = TaskStack<Model, Tasks...>;
-  using References = TaskReferences<Scalar, Tasks...>;
-  using Gains = TaskGains<Scalar, Tasks...>;
 
   struct Config {
     Model kinematics;                          // geometry only; inertial parameters are not read
-    Mat<Scalar, N, N> nominal_inertia_inverse; // A_bar^-1, computed offline
+    // A_bar^-1, computed offline. Zero until set: a controller built without it refuses to run.
+    Mat<Scalar, N, N> nominal_inertia_inverse = Mat<Scalar, N, N>::Zero();
     Scalar period = Scalar(1e-3);              // L, the control period [s]
     Gains gains{};
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
@@ -67,89 +70,20 @@ class OsftdeController {
   // positive definite matrix (a corrupt or mistyped nominal-inertia header) is
   // not an inertia: every step then latches fault_invalid_model, zero torque.
   explicit OsftdeController(const Config& config)
-      : config_(config),
-        guard_(config.torque_limit),
+      : Base(config.torque_limit),
+        config_(config),
         nominal_inertia_valid_(valid_nominal_inertia_inverse(config.nominal_inertia_inverse, nominal_inertia_)) {}
 
   bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
 
   void reset() {
-    guard_.reset();
+    Base::reset();
     have_history_ = false;
   }
   const Config& config() const { return config_; }
   const Stack& stack() const { return stack_; }
-  bool faulted() const { return guard_.faulted(); }
 
-  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
-    StepOutput<Scalar, N> out;
-    if (!nominal_inertia_valid_) {
-      guard_.trip(StepStatus::fault_invalid_model, out);
-      return out;
-    }
-    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) {
-      have_history_ = false;
-      return out;
-    }
-    update_task_context(config_.kinematics, m.q, m.qd, /*with_jdot_qdot=*/false, stack_.context);
-    stack_.load_jacobians();
-    stack_.hierarchy.update(config_.nominal_inertia_inverse);
-
-    const Scalar inv_period = Scalar(1) / config_.period;
-    Vec<Scalar, N> joint_acceleration_delayed = Vec<Scalar, N>::Zero();  // q-ddot(t-L)
-    if (have_history_) joint_acceleration_delayed = (m.qd - qd_delayed_) * inv_period;
-
-    Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
-    Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();  // q-ddot_prev(i)
-    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
-      constexpr int I = decltype(index)::value;
-      using Task = typename Stack::template Task<I>;
-      constexpr int M = Task::dim;
-      auto& mem = std::get<I>(memory_);
-      const auto& ref = std::get<I>(refs);
-
-      Vec<Scalar, M> e, xd, ed;
-      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
-      const Vec<Scalar, M> x_star =
-          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);  // (21)
-      Vec<Scalar, M> a = x_star - level.jacobian * higher_priority_acceleration;  // x** - x-ddot_bias (18)
-      Vec<Scalar, M> force;
-      if (have_history_) {
-        a.noalias() -= (level.jacobian - mem.jacobian) * m.qd * inv_period;  // J-dot_i q-dot by time delay
-        force = level.task_inertia * a;                                     // injecting the desired dynamics
-        const Vec<Scalar, M> projected_acceleration = mem.task_consistent_jacobian * joint_acceleration_delayed;
-        force += mem.force - mem.task_inertia * projected_acceleration;  // cancelling the nonlinearities (15)
-      } else {
-        force = level.task_inertia * a;
-      }
-      tau.noalias() += level.task_consistent_jacobian.transpose() * force;  // (16)
-      higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
-
-      mem.force = force;
-      mem.task_inertia = level.task_inertia;
-      mem.task_consistent_jacobian = level.task_consistent_jacobian;
-      mem.jacobian = level.jacobian;
-    });
-    if (config_.posture.enabled) {
-      // Null-space posture behaviour, with the joint-space time-delay estimate
-      // H(t) ~ Gamma(t-L) - A_bar q-ddot(t-L) of (2) for its part of the
-      // nonlinearities:  Gamma += N_prev(k+1)^T [A_bar (K_P0 (q_rest - q) - K_D0 q-dot) + H].
-      // It leaves the tasks' estimates (11) exact: J_i|prev(i) A_bar^-1 N_prev(k+1)^T = 0.
-      Vec<Scalar, N> posture_force;
-      if (have_history_) {
-        posture_force.noalias() = nominal_inertia_ * (config_.posture.acceleration(m.q, m.qd) - joint_acceleration_delayed);
-        posture_force += torque_delayed_;
-      } else {
-        posture_force.noalias() = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
-      }
-      tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
-    }
-    qd_delayed_ = m.qd;
-    have_history_ = true;
-    if (!guard_.finish(tau, stack_.any_singular(), out)) have_history_ = false;
-    torque_delayed_ = out.torque;  // what the drives apply until the next step
-    return out;
-  }
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
 
  private:
   // Finite, symmetric to 1e-9 of its largest entry (1e-4 in float), and
@@ -174,8 +108,8 @@ class OsftdeController {
     Mat<Scalar, M, N> jacobian = Mat<Scalar, M, N>::Zero();                 // J_i(t-L)
   };
 
+  using Base::guard_;
   Config config_;
-  SafetyGuard<Scalar, N> guard_;
   Stack stack_{};
   std::tuple<DelayedTask<Tasks::dim>...> memory_{};
   // A_bar; declared before nominal_inertia_valid_, whose initialiser fills it.
@@ -185,5 +119,83 @@ class OsftdeController {
   Vec<Scalar, N> torque_delayed_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as applied
   bool have_history_ = false;
 };
+
+// Defined out of the class (not inline), so that the configurations compiled
+// once in core/src/instances_*.cpp are not instantiated again where used.
+template <typename Model, typename... Tasks>
+auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
+    -> StepOutput<Scalar, N> {
+  StepOutput<Scalar, N> out;
+  if (!nominal_inertia_valid_) {
+    guard_.trip(StepStatus::fault_invalid_model, out);
+    return out;
+  }
+  if (!this->admit(m, refs, out)) {
+    have_history_ = false;
+    return out;
+  }
+  update_task_context(config_.kinematics, m.q, m.qd, /*with_jdot_qdot=*/false, stack_.context);
+  stack_.load_jacobians();
+  stack_.hierarchy.update(config_.nominal_inertia_inverse);
+
+  const Scalar inv_period = Scalar(1) / config_.period;
+  Vec<Scalar, N> joint_acceleration_delayed = Vec<Scalar, N>::Zero();  // q-ddot(t-L)
+  if (have_history_) joint_acceleration_delayed = (m.qd - qd_delayed_) * inv_period;
+
+  Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();  // q-ddot_prev(i)
+  stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+    constexpr int I = decltype(index)::value;
+    using Task = typename Stack::template Task<I>;
+    constexpr int M = Task::dim;
+    auto& mem = std::get<I>(memory_);
+
+    const Vec<Scalar, M> x_star = task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
+                                                                    std::get<I>(config_.gains), m.qd);  // (21)
+    Vec<Scalar, M> a = x_star - level.jacobian * higher_priority_acceleration;  // x** - x-ddot_bias (18)
+    Vec<Scalar, M> force;
+    if (have_history_) {
+      a.noalias() -= (level.jacobian - mem.jacobian) * m.qd * inv_period;  // J-dot_i q-dot by time delay
+      force = level.task_inertia * a;                                     // injecting the desired dynamics
+      const Vec<Scalar, M> projected_acceleration = mem.task_consistent_jacobian * joint_acceleration_delayed;
+      force += mem.force - mem.task_inertia * projected_acceleration;  // cancelling the nonlinearities (15)
+    } else {
+      force = level.task_inertia * a;
+    }
+    tau.noalias() += level.task_consistent_jacobian.transpose() * force;  // (16)
+    higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * a;
+
+    mem.force = force;
+    mem.task_inertia = level.task_inertia;
+    mem.task_consistent_jacobian = level.task_consistent_jacobian;
+    mem.jacobian = level.jacobian;
+  });
+  if (config_.posture.enabled) {
+    // Null-space posture behaviour, with the joint-space time-delay estimate
+    // H(t) ~ Gamma(t-L) - A_bar q-ddot(t-L) of (2) for its part of the
+    // nonlinearities:  Gamma += N_prev(k+1)^T [A_bar (K_P0 (q_rest - q) - K_D0 q-dot) + H].
+    // It leaves the tasks' estimates (11) exact: J_i|prev(i) A_bar^-1 N_prev(k+1)^T = 0.
+    Vec<Scalar, N> posture_force;
+    if (have_history_) {
+      posture_force.noalias() = nominal_inertia_ * (config_.posture.acceleration(m.q, m.qd) - joint_acceleration_delayed);
+      posture_force += torque_delayed_;
+    } else {
+      posture_force.noalias() = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
+    }
+    tau += stack_.hierarchy.residual_null_space_projector_transpose_times(posture_force);
+  }
+  qd_delayed_ = m.qd;
+  have_history_ = true;
+  if (!guard_.finish(tau, stack_.any_singular(), out)) have_history_ = false;
+  torque_delayed_ = out.torque;  // what the drives apply until the next step
+  return out;
+}
+
+// The configurations the product ships, compiled once (core/src/instances_*.cpp).
+extern template class OsftdeController<PlanarChain<double, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+extern template class OsftdeController<SpatialChain<double, 7>, ToolPositionTask>;
+extern template class OsftdeController<SpatialChain<double, 7>, ToolPositionTask, ToolOrientationTask>;
+extern template class OsftdeController<PlanarChain<float, 3>, EndEffectorPositionTask, EndEffectorOrientationTask>;
+extern template class OsftdeController<SpatialChain<float, 7>, ToolPositionTask, ToolOrientationTask>;
 
 }  // namespace osftde

@@ -9,7 +9,6 @@
 // removes.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <tuple>
 
 #include "osftde/controller_common.hpp"
@@ -18,13 +17,15 @@
 namespace osftde {
 
 template <typename Model, typename... Tasks>
-class PseudoInverseController {
+class PseudoInverseController : public ControllerBase<Model, Tasks...> {
+  using Base = ControllerBase<Model, Tasks...>;
+
  public:
-  using Scalar = typename Model::ScalarType;
-  static constexpr int N = Model::dof;
+  using typename Base::Gains;
+  using typename Base::References;
+  using typename Base::Scalar;
+  using Base::N;
   using Stack = TaskStack<Model, Tasks...>;
-  using References = TaskReferences<Scalar, Tasks...>;
-  using Gains = TaskGains<Scalar, Tasks...>;
 
   struct Config {
     Model model;
@@ -32,51 +33,54 @@ class PseudoInverseController {
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
   };
 
-  explicit PseudoInverseController(const Config& config) : config_(config), guard_(config.torque_limit) {}
+  explicit PseudoInverseController(const Config& config) : Base(config.torque_limit), config_(config) {}
 
-  void reset() { guard_.reset(); }
-  bool faulted() const { return guard_.faulted(); }
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
 
-  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
-    StepOutput<Scalar, N> out;
-    if (!guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out)) return out;
-    update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
-    stack_.load_jacobians();
-    stack_.hierarchy.update(Mat<Scalar, N, N>::Identity());  // kinematic (Moore-Penrose) projectors
+ private:
+  using Base::guard_;
+  Config config_;
+  Stack stack_{};
+};
 
-    const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, stack_.context.kin);
-    Mat<Scalar, N, N> inertia_inverse;
-    if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-      guard_.trip(StepStatus::fault_invalid_model, out);
-      return out;
-    }
+// Out of the class (not inline): the shipped configurations are compiled once.
+template <typename Model, typename... Tasks>
+auto PseudoInverseController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
+    -> StepOutput<Scalar, N> {
+  StepOutput<Scalar, N> out;
+  if (!this->admit(m, refs, out)) return out;
+  update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
+  stack_.load_jacobians();
+  stack_.hierarchy.update(Mat<Scalar, N, N>::Identity());  // kinematic (Moore-Penrose) projectors
 
-    Vec<Scalar, N> tau = nonlinear_effects(config_.model, stack_.context.kin, m.qd);  // b + g
-    bool singular = false;
-    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
-      constexpr int I = decltype(index)::value;
-      using Task = typename Stack::template Task<I>;
-      constexpr int M = Task::dim;
-      const auto& ref = std::get<I>(refs);
-      Vec<Scalar, M> e, xd, ed;
-      task_errors<Task>(stack_.context, level, ref, m.qd, e, xd, ed);
-      const Vec<Scalar, M> x_star =
-          position_reference_acceleration(std::get<I>(config_.gains), ref.acceleration, ed, e);
-      const Mat<Scalar, M, M> lambda_inverse = level.jacobian * inertia_inverse * level.jacobian.transpose();
-      Mat<Scalar, M, M> lambda;
-      const Scalar reference = level.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
-      singular = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, lambda, reference) > 0 || singular;
-      const Vec<Scalar, M> force = lambda * (x_star - Task::jdot_qdot(stack_.context));
-      tau += stack_.hierarchy.template null_space_projector_transpose_times<I>(level.jacobian.transpose() * force);
-    });
-    guard_.finish(tau, singular || stack_.any_singular(), out);
+  const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, stack_.context.kin);
+  Mat<Scalar, N, N> inertia_inverse;
+  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
+    guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }
 
- private:
-  Config config_;
-  SafetyGuard<Scalar, N> guard_;
-  Stack stack_{};
-};
+  Vec<Scalar, N> tau = nonlinear_effects(config_.model, stack_.context.kin, m.qd);  // b + g
+  bool singular = false;
+  stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+    constexpr int I = decltype(index)::value;
+    using Task = typename Stack::template Task<I>;
+    constexpr int M = Task::dim;
+    const Vec<Scalar, M> x_star = task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
+                                                                    std::get<I>(config_.gains), m.qd);  // (21)
+    const Mat<Scalar, M, M> lambda_inverse = level.jacobian * inertia_inverse * level.jacobian.transpose();
+    Mat<Scalar, M, M> lambda;
+    const Scalar reference = level.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
+    singular = spd_inverse_or_pseudo_inverse<Scalar, M>(lambda_inverse, lambda, reference) > 0 || singular;
+    const Vec<Scalar, M> force = lambda * (x_star - Task::jdot_qdot(stack_.context));
+    tau += stack_.hierarchy.template null_space_projector_transpose_times<I>(level.jacobian.transpose() * force);
+  });
+  guard_.finish(tau, singular || stack_.any_singular(), out);
+  return out;
+}
+
+// The configurations the product ships, compiled once (core/src/instances_*.cpp).
+extern template class PseudoInverseController<PlanarChain<double, 3>, EndEffectorPositionTask,
+                                              EndEffectorOrientationTask>;
 
 }  // namespace osftde

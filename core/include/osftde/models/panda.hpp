@@ -19,7 +19,7 @@ namespace osftde::models {
 template <typename Scalar = double>
 SpatialChain<Scalar, 7> panda() {
   SpatialChain<Scalar, 7> m;
-  const Scalar h = Scalar(M_PI / 2);
+  const Scalar h = Scalar(kPi / 2);
   const Scalar dh[7][3] = {{0, Scalar(0.333), 0},       {0, 0, -h}, {0, Scalar(0.316), h},
                            {Scalar(0.0825), 0, h},      {Scalar(-0.0825), Scalar(0.384), -h},
                            {0, 0, h},                   {Scalar(0.088), 0, h}};

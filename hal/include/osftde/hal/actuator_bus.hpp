@@ -10,7 +10,7 @@
 
 #include <cstdint>
 
-#include "osftde/controller_common.hpp"
+#include "osftde/step_types.hpp"
 #include "osftde/hal/time.hpp"
 
 namespace osftde::hal {

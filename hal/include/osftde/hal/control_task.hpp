@@ -16,7 +16,7 @@
 
 #include <cstdint>
 
-#include "osftde/controller_common.hpp"
+#include "osftde/step_types.hpp"
 #include "osftde/hal/actuator_bus.hpp"
 #include "osftde/hal/trace.hpp"
 #include "osftde/hal/watchdog.hpp"

@@ -35,7 +35,7 @@ struct GaussScenarioOptions {
   double period = 1e-3;  // 1 kHz control
   int substeps = 10;     // plant RK4 steps per period
   // Panda "ready" posture [rad]: rest posture and start.
-  Vec<double, 7> rest_posture = (Vec<double, 7>() << 0.0, -M_PI / 4, 0.0, -3 * M_PI / 4, 0.0, M_PI / 2, M_PI / 4).finished();
+  Vec<double, 7> rest_posture = (Vec<double, 7>() << 0.0, -kPi / 4, 0.0, -3 * kPi / 4, 0.0, kPi / 2, kPi / 4).finished();
   double height = 0.05;      // h [m]: z swings +/- h
   double width = 0.1;        // w [m]: y swings +/- w/2
   double settle_time = 0.5;  // hold the centre first [s]

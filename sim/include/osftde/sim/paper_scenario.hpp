@@ -26,7 +26,7 @@ struct PaperScenarioOptions {
   int substeps = 10;                 // plant RK4 steps per period
   double settle_time = 1.0;          // hold the initial references first [s]; not scored
   double duration = 4.0;             // swing, scored [s]
-  Vec<double, 3> initial_posture = Vec<double, 3>(30.0, 60.0, 30.0) * (M_PI / 180.0);  // q(0) [rad]
+  Vec<double, 3> initial_posture = Vec<double, 3>(30.0, 60.0, 30.0) * (kPi / 180.0);  // q(0) [rad]
   double swing_amplitude_deg = 10.0; // orientation swing Delta
   double swing_period = 2.0;         // [s]
   double kp_position = 100.0, kv_position = 20.0;        // task 1 gains (eq. 21)

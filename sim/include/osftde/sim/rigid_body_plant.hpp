@@ -73,31 +73,10 @@ class RigidBodyPlant {
   const Config& config() const { return config_; }
 
   // q-ddot = A(q)^-1 (Gamma - b - g - f).
-  Vec<Scalar, N> forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const {
-    Kinematics kin;
-    forward_kinematics(config_.model, q, kin);
-    const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
-    const Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
-    return a.llt().solve(rhs);
-  }
+  Vec<Scalar, N> forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const;
 
   // Advance one control period with torque tau held constant.
-  void step(const Vec<Scalar, N>& tau) {
-    const Scalar h = config_.period / Scalar(config_.substeps);
-    for (int s = 0; s < config_.substeps; ++s) {
-      const Vec<Scalar, N> k1v = forward_dynamics(q_, qd_, tau);
-      const Vec<Scalar, N> k1q = qd_;
-      const Vec<Scalar, N> k2v = forward_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
-      const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
-      const Vec<Scalar, N> k3v = forward_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
-      const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
-      const Vec<Scalar, N> k4v = forward_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
-      const Vec<Scalar, N> k4q = qd_ + h * k3v;
-      q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
-      qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
-    }
-    t_ += config_.period;
-  }
+  void step(const Vec<Scalar, N>& tau);
 
   // What the drives report at the current instant.
   JointMeasurement<Scalar, N> measure() {
@@ -122,7 +101,7 @@ class RigidBodyPlant {
  private:
   Vec<Scalar, N> quantize(const Vec<Scalar, N>& q) const {
     if (config_.sensor.encoder_counts_per_rev <= 0) return q;
-    const Scalar step = Scalar(2 * M_PI) / Scalar(config_.sensor.encoder_counts_per_rev);
+    const Scalar step = Scalar(2 * kPi) / Scalar(config_.sensor.encoder_counts_per_rev);
     return (q / step).array().round().matrix() * step;
   }
 
@@ -134,9 +113,42 @@ class RigidBodyPlant {
   bool have_prev_ = false;
 };
 
+template <typename Model>
+auto RigidBodyPlant<Model>::forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
+                                             const Vec<Scalar, N>& tau) const -> Vec<Scalar, N> {
+  Kinematics kin;
+  forward_kinematics(config_.model, q, kin);
+  const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
+  const Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
+  return a.llt().solve(rhs);
+}
+
+// RK4 with `substeps` steps per period, the torque held (zero-order hold).
+template <typename Model>
+void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
+  const Scalar h = config_.period / Scalar(config_.substeps);
+  for (int s = 0; s < config_.substeps; ++s) {
+    const Vec<Scalar, N> k1v = forward_dynamics(q_, qd_, tau);
+    const Vec<Scalar, N> k1q = qd_;
+    const Vec<Scalar, N> k2v = forward_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
+    const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
+    const Vec<Scalar, N> k3v = forward_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
+    const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
+    const Vec<Scalar, N> k4v = forward_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
+    const Vec<Scalar, N> k4q = qd_ + h * k3v;
+    q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
+    qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
+  }
+  t_ += config_.period;
+}
+
 template <typename Scalar, int N>
 using PlanarPlant = RigidBodyPlant<PlanarChain<Scalar, N>>;
 template <typename Scalar, int N>
 using SpatialPlant = RigidBodyPlant<SpatialChain<Scalar, N>>;
+
+// The plants of both papers' arms, compiled once in sim/src/plant_instances.cpp.
+extern template class RigidBodyPlant<PlanarChain<double, 3>>;
+extern template class RigidBodyPlant<SpatialChain<double, 7>>;
 
 }  // namespace osftde::sim

@@ -14,7 +14,8 @@
 // a grid of postures f(s) = max_q ||I - s A(q)^-1 A_0|| is convex in s (a
 // maximum of norms of affine functions of s): the admissible scales form one
 // interval, found by bisection either side of the minimiser. This runs on the
-// host before the firmware is built; none of it is on the control path.
+// host before the firmware is built; none of it is on the control path, and
+// none of it goes onto a microcontroller (hence its place in sim/, host-only).
 #pragma once
 
 #include <array>
@@ -30,18 +31,29 @@ namespace osftde {
 
 enum class TdeNorm { norm2, energy };
 
+// ||I - A^-1 A_bar|| in the kinetic-energy metric of A: max_k |1 - lambda_k|
+// over the generalised eigenvalues of (A_bar, A).
+template <typename Scalar, int N>
+Scalar tde_energy_norm(const Mat<Scalar, N, N>& inertia, const Mat<Scalar, N, N>& nominal_inertia) {
+  Eigen::GeneralizedSelfAdjointEigenSolver<Mat<Scalar, N, N>> ges(nominal_inertia, inertia, Eigen::EigenvaluesOnly);
+  const Vec<Scalar, N> lambda = ges.eigenvalues();
+  return (Vec<Scalar, N>::Ones() - lambda).cwiseAbs().maxCoeff();
+}
+
+// ||I - A^-1 A_bar||_2, the largest singular value.
+template <typename Scalar, int N>
+Scalar tde_norm2(const Mat<Scalar, N, N>& inertia, const Mat<Scalar, N, N>& nominal_inertia) {
+  const Mat<Scalar, N, N> e = Mat<Scalar, N, N>::Identity() - inertia.llt().solve(nominal_inertia);
+  Eigen::JacobiSVD<Mat<Scalar, N, N>> svd(e);
+  return svd.singularValues()(0);
+}
+
 // ||I - A^-1 A_bar|| in the chosen norm.
 template <typename Scalar, int N>
 Scalar tde_stability_norm(const Mat<Scalar, N, N>& inertia, const Mat<Scalar, N, N>& nominal_inertia,
                           TdeNorm norm = TdeNorm::norm2) {
-  if (norm == TdeNorm::energy) {
-    Eigen::GeneralizedSelfAdjointEigenSolver<Mat<Scalar, N, N>> ges(nominal_inertia, inertia, Eigen::EigenvaluesOnly);
-    const Vec<Scalar, N> lambda = ges.eigenvalues();
-    return (Vec<Scalar, N>::Ones() - lambda).cwiseAbs().maxCoeff();
-  }
-  const Mat<Scalar, N, N> e = Mat<Scalar, N, N>::Identity() - inertia.llt().solve(nominal_inertia);
-  Eigen::JacobiSVD<Mat<Scalar, N, N>> svd(e);
-  return svd.singularValues()(0);
+  return norm == TdeNorm::energy ? tde_energy_norm<Scalar, N>(inertia, nominal_inertia)
+                                 : tde_norm2<Scalar, N>(inertia, nominal_inertia);
 }
 
 // A regular grid over a box of joint space: `points` samples per joint
@@ -134,38 +146,6 @@ NominalInertiaReport<Scalar, N> choose_nominal_inertia(InertiaAt&& inertia_at, c
   r.nominal_inertia = r.scale * shape;
   r.nominal_inertia_inverse = r.nominal_inertia.llt().solve(Mat<Scalar, N, N>::Identity());
   return r;
-}
-
-}  // namespace osftde
-
-namespace osftde {
-
-// The form in which the offline tool hands A_bar to the firmware: plain
-// constexpr data in a generated header (row-major matrices).
-template <int N>
-struct NominalInertiaTable {
-  const char* model;           // which robot model the grid was evaluated on
-  const char* shape;           // what A_0 was (e.g. "A(q_center)")
-  const char* criterion;       // the norm the scale was chosen by
-  double scale;                // s, A_bar = s A_0
-  double worst_energy_norm;    // max over the grid, at s
-  double worst_norm2;          // max over the grid, at s
-  double admissible_min;       // criterion < 1 over the grid for admissible_min < s < admissible_max
-  double admissible_max;
-  double norm2_half_width_deg; // largest box around the centre where ||.||_2 < 1 holds at s
-  double grid_half_width_deg;
-  int grid_points;
-  double center[N];            // [rad]
-  double nominal_inertia[N * N];
-  double nominal_inertia_inverse[N * N];
-};
-
-template <typename Scalar, int N>
-Mat<Scalar, N, N> table_matrix(const double (&rowmajor)[N * N]) {
-  Mat<Scalar, N, N> m;
-  for (int r = 0; r < N; ++r)
-    for (int c = 0; c < N; ++c) m(r, c) = static_cast<Scalar>(rowmajor[r * N + c]);
-  return m;
 }
 
 }  // namespace osftde

@@ -1,0 +1,53 @@
+// What a controller step reads and returns, as the HAL exchanges it with the
+// drives: joint measurements, the commanded torque and the step's status. A
+// light header (Eigen's core only), so hal/ need not see any task or model type.
+#pragma once
+
+#include <cstdint>
+
+#include "osftde/types.hpp"
+
+namespace osftde {
+
+// Joint state as a drive measures it: positions and velocities, sampled.
+template <typename Scalar, int N>
+struct JointMeasurement {
+  Vec<Scalar, N> q = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> qd = Vec<Scalar, N>::Zero();
+};
+
+enum class StepStatus : std::uint8_t {
+  ok = 0,
+  torque_saturated,           // at least one joint clamped to its limit
+  singular_task,              // a task lost rank; its force along the lost direction is zero
+  fault_invalid_measurement,  // NaN/inf in q or q-dot: zero torque, latched
+  fault_invalid_reference,    // NaN/inf in a task reference: zero torque, latched
+  fault_non_finite_torque,    // the law produced NaN/inf: zero torque, latched
+  fault_invalid_model,        // the controller's model inertia is not positive definite: zero torque, latched
+};
+
+inline bool is_fault(StepStatus s) {
+  return s == StepStatus::fault_invalid_measurement || s == StepStatus::fault_invalid_reference ||
+         s == StepStatus::fault_non_finite_torque || s == StepStatus::fault_invalid_model;
+}
+
+inline const char* to_string(StepStatus s) {
+  switch (s) {
+    case StepStatus::ok: return "ok";
+    case StepStatus::torque_saturated: return "torque_saturated";
+    case StepStatus::singular_task: return "singular_task";
+    case StepStatus::fault_invalid_measurement: return "fault_invalid_measurement";
+    case StepStatus::fault_invalid_reference: return "fault_invalid_reference";
+    case StepStatus::fault_non_finite_torque: return "fault_non_finite_torque";
+    case StepStatus::fault_invalid_model: return "fault_invalid_model";
+  }
+  return "unknown";
+}
+
+template <typename Scalar, int N>
+struct StepOutput {
+  Vec<Scalar, N> torque = Vec<Scalar, N>::Zero();  // Gamma, to be applied from now to the next step
+  StepStatus status = StepStatus::ok;
+};
+
+}  // namespace osftde
