@@ -11,17 +11,29 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(OSFTDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OSFTDE_EIGEN_MALLOC_GUARD "Define EIGEN_RUNTIME_NO_MALLOC so tests can forbid Eigen heap use" OFF)
+option(OSFTDE_EIGEN_NAN_INIT "Define EIGEN_INITIALIZE_MATRICES_BY_NAN: a matrix read before it is written is NaN" OFF)
 option(OSFTDE_BUILD_TESTS "Build the CppUTest suites" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 if(OSFTDE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=address,undefined)
+  # UBSan without its null and object-size checks: ASan already reports a null
+  # dereference (SEGV on unknown address 0x0) and every out-of-bounds access,
+  # and on Eigen's inlined expression code those two checks cost as much
+  # compile time as all the others together (measured: one controller TU
+  # 35.5 s with them, 21.5 s without; ASan alone 9.8 s).
+  set(OSFTDE_SANITIZERS -fsanitize=address,undefined -fno-sanitize=null,object-size)
+  add_compile_options(${OSFTDE_SANITIZERS} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(${OSFTDE_SANITIZERS})
 endif()
 if(OSFTDE_EIGEN_MALLOC_GUARD)
   # Must be the same in every translation unit (ODR), so it is global.
   add_compile_definitions(EIGEN_RUNTIME_NO_MALLOC)
+endif()
+if(OSFTDE_EIGEN_NAN_INIT)
+  # Also global (ODR). The controllers' finite checks then catch any use of an
+  # uninitialised matrix as a fault in the tests instead of silent garbage.
+  add_compile_definitions(EIGEN_INITIALIZE_MATRICES_BY_NAN)
 endif()
 
 include(cmake/warnings.cmake)

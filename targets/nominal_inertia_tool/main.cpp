@@ -2,7 +2,7 @@
 // ||I - A(q)^-1 A_bar|| < 1 over a grid of postures of a robot model, chooses
 // the scale s of A_bar = s A(q_center), reports the worst case and the
 // admissible range of s, and writes A_bar and A_bar^-1 as a header of constexpr
-// data for the firmware. Run at build time (see sim/CMakeLists.txt).
+// data for the firmware. Run at build time (see targets/CMakeLists.txt).
 //
 //   nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct
 //       --center DEG,DEG,DEG --half-width DEG --points P [--norm energy|norm2]
