@@ -6,6 +6,7 @@
 
 #include <tuple>
 
+#include "osftde/linalg.hpp"
 #include "osftde/planar_tasks.hpp"
 #include "osftde/spatial_tasks.hpp"
 #include "osftde/reference.hpp"
@@ -142,6 +143,17 @@ class ControllerBase {
   // The inputs' check before the law runs; false (zero torque, fault latched) on a fault.
   bool admit(const JointMeasurement<Scalar, N>& m, const References& refs, StepOutput<Scalar, N>& out) {
     return guard_.admit(m, refs, references_finite<Scalar, Tasks...>, out);
+  }
+
+  // The model-based controllers' A_hat(q) and its inverse; false (zero torque,
+  // fault_invalid_model latched) when the model's inertia is not positive definite.
+  template <typename Kinematics>
+  bool model_inertia(const Model& model, const Kinematics& kin, Mat<Scalar, N, N>& inertia,
+                     Mat<Scalar, N, N>& inertia_inverse, StepOutput<Scalar, N>& out) {
+    inertia = mass_matrix(model, kin);
+    if (spd_inverse<Scalar, N>(inertia, inertia_inverse)) return true;
+    guard_.trip(StepStatus::fault_invalid_model, out);
+    return false;
   }
 
   SafetyGuard<Scalar, N> guard_;

@@ -95,12 +95,8 @@ auto GaussController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m
   Vec<Scalar, K> b;     // b (30)
   stack_tasks(m.qd, refs, a, b, std::index_sequence_for<Tasks...>{});
 
-  const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, context_.kin);  // M(q)
-  Mat<Scalar, N, N> inertia_inverse;
-  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-    guard_.trip(StepStatus::fault_invalid_model, out);
-    return out;
-  }
+  Mat<Scalar, N, N> inertia, inertia_inverse;  // M(q) and its inverse
+  if (!this->model_inertia(config_.model, context_.kin, inertia, inertia_inverse, out)) return out;
   const Vec<Scalar, N> c_plus_g = nonlinear_effects(config_.model, context_.kin, m.qd);  // C + G = -F
   Vec<Scalar, N> u0 = Vec<Scalar, N>::Zero();
   if (config_.posture.enabled) u0 = inertia * config_.posture.acceleration(m.q, m.qd);  // Sec. IV

@@ -62,12 +62,8 @@ auto OsfController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, 
   update_task_context(config_.inertia_model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
   stack_.load_jacobians();
 
-  const Mat<Scalar, N, N> inertia = mass_matrix(config_.inertia_model, stack_.context.kin);  // A_hat(q)
-  Mat<Scalar, N, N> inertia_inverse;
-  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-    guard_.trip(StepStatus::fault_invalid_model, out);
-    return out;
-  }
+  Mat<Scalar, N, N> inertia, inertia_inverse;  // A_hat(q) and its inverse
+  if (!this->model_inertia(config_.inertia_model, stack_.context.kin, inertia, inertia_inverse, out)) return out;
   stack_.hierarchy.update(inertia_inverse);
   const Vec<Scalar, N> nonlinear = nonlinear_effects(config_.nonlinear_model, stack_.context.kin, m.qd);  // b + g
 

@@ -53,12 +53,8 @@ auto PseudoInverseController<Model, Tasks...>::step(const JointMeasurement<Scala
   stack_.load_jacobians();
   stack_.hierarchy.update(Mat<Scalar, N, N>::Identity());  // kinematic (Moore-Penrose) projectors
 
-  const Mat<Scalar, N, N> inertia = mass_matrix(config_.model, stack_.context.kin);
-  Mat<Scalar, N, N> inertia_inverse;
-  if (!spd_inverse<Scalar, N>(inertia, inertia_inverse)) {  // the model's inertia is not positive definite
-    guard_.trip(StepStatus::fault_invalid_model, out);
-    return out;
-  }
+  Mat<Scalar, N, N> inertia, inertia_inverse;  // A_hat(q) and its inverse
+  if (!this->model_inertia(config_.model, stack_.context.kin, inertia, inertia_inverse, out)) return out;
 
   Vec<Scalar, N> tau = nonlinear_effects(config_.model, stack_.context.kin, m.qd);  // b + g
   bool singular = false;
