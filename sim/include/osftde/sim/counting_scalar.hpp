@@ -7,7 +7,10 @@
 // FLOP, as in the OSFTDE paper (and its ref. [22]): one of the four arithmetic
 // operations + - * /. Everything else is counted separately and is not a FLOP:
 // sqrt, sin, cos, atan2 (the "transcendentals"), abs, negation, comparisons.
-// Only the benchmark uses this; it is not firmware code.
+// Host-side measurement code (targets/bench_cycle, tests/unit/test_flop_count.cpp),
+// not firmware code. A count does not depend on the optimisation level (every
+// operation is a call with a side effect on the tally), so the counting code
+// may be compiled at -O0.
 #pragma once
 
 #include <cmath>
@@ -16,7 +19,7 @@
 
 #include <Eigen/Core>
 
-namespace bench {
+namespace osftde::sim {
 
 struct OpCounts {
   std::uint64_t add = 0, sub = 0, mul = 0, div = 0;     // FLOPs
@@ -92,11 +95,33 @@ inline bool isfinite(const Counted& x) { return std::isfinite(x.value()); }
 inline bool isnan(const Counted& x) { return std::isnan(x.value()); }
 inline bool isinf(const Counted& x) { return std::isinf(x.value()); }
 
-}  // namespace bench
+// Operations done by f(), e.g. counted_ops([&] { controller.step(m, refs); }).
+template <typename F>
+OpCounts counted_ops(F&& f) {
+  const OpCounts before = g_ops;
+  f();
+  return g_ops - before;
+}
+
+// Table II of the OSFTDE paper: FLOPs of one control-torque evaluation of the
+// OSF (eqs. 34-37) and of OSFTDE (16-17) for k tasks of m DOFs each on n joints.
+// The formulas leave out the model evaluation (A(q), b, g, J-dot), see the
+// README; for tasks of unequal size the benchmark evaluates them with m = the
+// mean task dimension.
+inline double table2_osf_flops(double n, double k, double m) {
+  return 0.7 * n * n * n + ((7 * k - 3) * m + 0.5 * k + 1.5) * n * n +
+         (4 * k * m * m + 10 * k * m + 0.5 * k - 0.5) * n + k * m * m * m + 3 * k * m * m - k * m;
+}
+inline double table2_osftde_flops(double n, double k, double m) {
+  return ((7 * k - 3) * m + 0.5 * k - 0.5) * n * n + (4 * k * m * m + 2 * k * m - 0.5 * (k + 1)) * n +
+         k * m * m * m + 3 * k * m * m + 2 * k * m;
+}
+
+}  // namespace osftde::sim
 
 namespace std {
 template <>
-class numeric_limits<bench::Counted> {
+class numeric_limits<osftde::sim::Counted> {
  public:
   static constexpr bool is_specialized = true;
   static constexpr bool is_signed = true;
@@ -113,25 +138,25 @@ class numeric_limits<bench::Counted> {
   static constexpr int radix = 2;
   static constexpr int min_exponent = numeric_limits<double>::min_exponent;
   static constexpr int max_exponent = numeric_limits<double>::max_exponent;
-  static constexpr bench::Counted min() noexcept { return numeric_limits<double>::min(); }
-  static constexpr bench::Counted max() noexcept { return numeric_limits<double>::max(); }
-  static constexpr bench::Counted lowest() noexcept { return numeric_limits<double>::lowest(); }
-  static constexpr bench::Counted epsilon() noexcept { return numeric_limits<double>::epsilon(); }
-  static constexpr bench::Counted round_error() noexcept { return numeric_limits<double>::round_error(); }
-  static constexpr bench::Counted infinity() noexcept { return numeric_limits<double>::infinity(); }
-  static constexpr bench::Counted quiet_NaN() noexcept { return numeric_limits<double>::quiet_NaN(); }
-  static constexpr bench::Counted signaling_NaN() noexcept { return numeric_limits<double>::signaling_NaN(); }
-  static constexpr bench::Counted denorm_min() noexcept { return numeric_limits<double>::denorm_min(); }
+  static constexpr osftde::sim::Counted min() noexcept { return numeric_limits<double>::min(); }
+  static constexpr osftde::sim::Counted max() noexcept { return numeric_limits<double>::max(); }
+  static constexpr osftde::sim::Counted lowest() noexcept { return numeric_limits<double>::lowest(); }
+  static constexpr osftde::sim::Counted epsilon() noexcept { return numeric_limits<double>::epsilon(); }
+  static constexpr osftde::sim::Counted round_error() noexcept { return numeric_limits<double>::round_error(); }
+  static constexpr osftde::sim::Counted infinity() noexcept { return numeric_limits<double>::infinity(); }
+  static constexpr osftde::sim::Counted quiet_NaN() noexcept { return numeric_limits<double>::quiet_NaN(); }
+  static constexpr osftde::sim::Counted signaling_NaN() noexcept { return numeric_limits<double>::signaling_NaN(); }
+  static constexpr osftde::sim::Counted denorm_min() noexcept { return numeric_limits<double>::denorm_min(); }
 };
 }  // namespace std
 
 namespace Eigen {
 template <>
-struct NumTraits<bench::Counted> : GenericNumTraits<bench::Counted> {
-  using Real = bench::Counted;
-  using NonInteger = bench::Counted;
-  using Nested = bench::Counted;
-  using Literal = bench::Counted;
+struct NumTraits<osftde::sim::Counted> : GenericNumTraits<osftde::sim::Counted> {
+  using Real = osftde::sim::Counted;
+  using NonInteger = osftde::sim::Counted;
+  using Nested = osftde::sim::Counted;
+  using Literal = osftde::sim::Counted;
   enum {
     IsComplex = 0,
     IsInteger = 0,
