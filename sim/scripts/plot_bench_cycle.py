@@ -8,10 +8,11 @@ RESULTS_DIR/bench_cycle_fig4.png:
          (evaluated with m = mean task dimension, 1.5 for k = 2)
 The curves are the planar chains; the 7-DOF Panda rows of the same k (and, for
 k = 2, the target configuration with the null-space posture behaviour) are
-separate markers at n = 7; so is the OSF law on DART (osf_dart, time only: its
-FLOPs are not counted) when the report has those rows (bench_cycle built with
-DART), drawn at the top edge with its value when it is off the scale of the
-others. The Gauss-principle rows are not plotted.
+separate markers at n = 7; so is the OSF law on DART (osf_dart) and on Orocos
+KDL (osf_kdl), time only (their FLOPs are not counted), when the report has
+those rows (bench_cycle built with the library), drawn at the top edge with
+its value when it is off the scale of the others. The Gauss-principle rows are
+not plotted.
 
 Run with Debian's interpreter (/usr/bin/python3), which sees python3-matplotlib.
 usage: plot_bench_cycle.py [RESULTS_DIR] [K]
@@ -25,8 +26,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLORS = {"osf": "tab:blue", "osftde": "tab:red", "pseudo_inverse": "tab:gray", "osf_dart": "tab:green"}
-LABELS = {"osf": "OSF", "osftde": "OSFTDE", "pseudo_inverse": "pseudo-inverse", "osf_dart": "OSF on DART"}
+COLORS = {"osf": "tab:blue", "osftde": "tab:red", "pseudo_inverse": "tab:gray", "osf_dart": "tab:green",
+          "osf_kdl": "tab:purple"}
+LABELS = {"osf": "OSF", "osftde": "OSFTDE", "pseudo_inverse": "pseudo-inverse", "osf_dart": "OSF on DART",
+          "osf_kdl": "OSF on KDL"}
+PEERS = ("osf_dart", "osf_kdl")  # the OSF law on a general-purpose dynamics library
 
 
 def main():
@@ -42,9 +46,9 @@ def main():
     if not rows:
         sys.exit(f"plot_bench_cycle: no k={k} rows in {out}/bench_cycle.json")
 
-    # The OSF law on DART (only in reports of a bench_cycle built with DART).
-    dart = [r for r in panda if r["controller"] == "osf_dart"]
-    fig, (ax_t, ax_f) = plt.subplots(1, 2, figsize=(12, 6.0 if dart else 4.8))
+    # The peers (only in reports of a bench_cycle built with DART / KDL).
+    peers = [r for r in panda if r["controller"] in PEERS]
+    fig, (ax_t, ax_f) = plt.subplots(1, 2, figsize=(12, 6.0 if peers else 4.8))
     for c in ("osf", "osftde"):
         rs = sorted((r for r in rows if r["controller"] == c), key=lambda r: r["n"])
         if not rs:
@@ -73,20 +77,22 @@ def main():
             ax_f.plot([r["n"]], [r["flops"]], marker, color=COLORS[c], ms=9, mfc="none" if behaviour else None,
                       label=f"{LABELS[c]} {what} counted")
 
-    if dart:
+    if peers:
         ax_t.set_ylim(bottom=0)
         top = ax_t.get_ylim()[1]
-        for r in dart:
+        for r in peers:
+            c = r["controller"]
             behaviour = r.get("posture") == "null_space_behaviour"
             what = "Panda, + null-space posture" if behaviour else "Panda"
             t = r["median_ns"] / 1e3
-            label = f"{LABELS['osf_dart']} {what}: {t:.1f} us"
+            label = f"{LABELS[c]} {what}: {t:.1f} us"
+            dx = 0.3 * PEERS.index(c)  # the peers side by side
             if t <= top:
-                ax_t.plot([r["n"]], [t], "D" if behaviour else "*", color=COLORS["osf_dart"], ms=9,
+                ax_t.plot([r["n"] + dx], [t], "D" if behaviour else "*", color=COLORS[c], ms=9,
                           mfc="none" if behaviour else None, label=label)
             else:  # off the scale of the fixed-size kernels: an arrow at the top edge
                 y = top * (0.93 if behaviour else 0.97)
-                ax_t.plot([r["n"] + (0.15 if behaviour else 0)], [y], "^", color=COLORS["osf_dart"], ms=8,
+                ax_t.plot([r["n"] + dx + (0.15 if behaviour else 0)], [y], "^", color=COLORS[c], ms=8,
                           mfc="none" if behaviour else None, label=label + " (off scale)")
         ax_t.set_ylim(0, top)
 
@@ -96,7 +102,7 @@ def main():
     ax_t.set_ylabel("time per step [us]")
     ax_t.set_ylim(bottom=0)
     ax_t.grid(True, lw=0.3)
-    if dart:  # below the panel, clear of the off-scale markers at the top edge
+    if peers:  # below the panel, clear of the off-scale markers at the top edge
         ax_t.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     else:
         ax_t.legend(fontsize=8)
