@@ -42,7 +42,7 @@ namespace bench {
 
 constexpr std::size_t kTableSize = 1024;  // power of two: the index wraps with a mask
 constexpr double kPeriod = 1e-3;          // control period L [s]
-constexpr double kPi = 3.14159265358979323846;
+using osftde::kPi;
 
 template <int N>
 struct PlanarChainRobot {
