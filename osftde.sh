@@ -8,6 +8,10 @@ cd "$(dirname "$0")"
 # Debian 12 packages each command needs.
 PKGS_BUILD=(cmake ninja-build g++ pkg-config libeigen3-dev libcpputest-dev liburdfdom-dev)
 PKGS_PLOT=(python3-matplotlib)
+# The HIL tests: vcan natively where the kernel has it, else a QEMU guest booting
+# Debian's kernel (which has CAN as modules) over the host's root file system;
+# can-utils for candump captures, python3-can for the independent CANopen client.
+PKGS_HIL=(qemu-system-x86 linux-image-amd64 busybox-static kmod iproute2 can-utils python3-can)
 
 ensure_packages() {
   local missing=()
@@ -40,7 +44,7 @@ case "${1:-}" in
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     ;;
   test)
-    ensure_packages "${PKGS_BUILD[@]}"
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}"
     cmake --preset host-debug >/dev/null
     cmake --build --preset host-debug -j "$jobs"
     ctest --preset host-debug -j "$jobs"

@@ -2,7 +2,7 @@
 add_library(osftde_sim STATIC src/paper_scenario.cpp src/paper_report.cpp src/gauss_scenario.cpp src/plant_instances.cpp)
 add_library(osftde::sim ALIAS osftde_sim)
 target_include_directories(osftde_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(osftde_sim PUBLIC osftde::core osftde::hal)
+target_link_libraries(osftde_sim PUBLIC osftde::core osftde::hal osftde::hal_linux)
 target_compile_options(osftde_sim PRIVATE ${OSFTDE_WARNINGS})
 
 # URDF in and out (host only): its own target, so osftde_sim does not depend on
@@ -22,3 +22,12 @@ add_library(osftde_offline INTERFACE)
 add_library(osftde::offline ALIAS osftde_offline)
 target_include_directories(osftde_offline INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(osftde_offline INTERFACE osftde::core)
+
+# The drive emulator: CiA 402 drives of a whole robot over CANopen, running the
+# plant in lock-step with the firmware's SYNC (host only; links the SocketCAN
+# driver for the executable, the virtual bus for unit tests).
+add_library(osftde_drive_emulator STATIC src/emulated_drive.cpp src/drive_emulator.cpp)
+add_library(osftde::drive_emulator ALIAS osftde_drive_emulator)
+target_include_directories(osftde_drive_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(osftde_drive_emulator PUBLIC osftde::core osftde::hal osftde::hal_linux)
+target_compile_options(osftde_drive_emulator PRIVATE ${OSFTDE_WARNINGS})

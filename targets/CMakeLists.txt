@@ -43,3 +43,13 @@ endif()
 add_executable(urdf_tool urdf_tool/main.cpp)
 target_link_libraries(urdf_tool PRIVATE osftde::urdf)
 target_compile_options(urdf_tool PRIVATE ${OSFTDE_WARNINGS})
+
+# The drives of a robot on vcan (sim/drive_emulator): the other side of the HIL bus.
+add_executable(drive_emulator drive_emulator/main.cpp)
+target_link_libraries(drive_emulator PRIVATE osftde::drive_emulator osftde::sim)
+target_compile_options(drive_emulator PRIVATE ${OSFTDE_WARNINGS})
+
+# The HIL firmware: the paper's scenario over SocketCAN to CiA 402 drives.
+add_executable(firmware firmware/main.cpp)
+target_link_libraries(firmware PRIVATE osftde::sim osftde::generated osftde::hal_linux)
+target_compile_options(firmware PRIVATE ${OSFTDE_WARNINGS})

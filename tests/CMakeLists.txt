@@ -82,3 +82,20 @@ add_test(NAME urdf_tool.import_malformed_says_where
 set_tests_properties(urdf_tool.import_malformed_fails PROPERTIES WILL_FAIL TRUE LABELS unit)
 set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "malformed.urdf: malformed XML at line 5, column 3")
+add_subdirectory(emulator)
+add_subdirectory(hil)
+
+# The CANopen protocol (hal/): codecs, CiA 402, PDOs, joint map, bus load, the
+# master's configuration checks, and the SocketCAN driver's error-frame
+# decoding (a pure function, no socket). No Eigen-heavy header: it builds in
+# seconds.
+osftde_add_test_suite(canopen_tests LABEL unit
+  SOURCES canopen/test_canopen_codecs.cpp canopen/test_socketcan_decode.cpp
+  LIBS osftde::hal osftde::hal_linux)
+
+# The CANopen master against the drive emulator over the in-memory bus (label
+# sim): bring-up, the paper scenario identical to the in-process run through
+# the joint map, faults, no allocation.
+osftde_add_test_suite(canopen_system_tests LABEL sim
+  SOURCES canopen/test_master_emulator.cpp
+  LIBS osftde::sim osftde::drive_emulator osftde::generated)

@@ -7,6 +7,7 @@
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
 #include "osftde/sim/in_process_loop.hpp"
+#include "osftde/sim/joint_map_bus.hpp"
 #include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/planar_plant.hpp"
 
@@ -84,33 +85,21 @@ constexpr hal::StaticSchedule<3> kPaperSchedule{
     1'000'000, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};
 static_assert(kPaperSchedule.valid(), "the paper scenario's schedule must fit its tick");
 
-template <typename Controller>
-void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
-                      const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
-                      bool keep_rows, PaperCaseResult& res) {
-  PlanarPlant<double, 3>::Config pc;
-  pc.model = models.plant;
-  pc.period = o.period;
-  pc.substeps = o.substeps;
-  PlanarPlant<double, 3> plant(pc);
-  plant.reset(o.initial_posture);
+// The scenario's references and its measurements, for the in-process runs
+// (measured on the plant's true state) and the runs over a bus (on the
+// measured joint state): one copy of the swing and of Table I's metrics.
+struct PaperProbe {
+  PaperProbe(const PaperScenarioOptions& opts, const PaperCaseModels& m, const NominalInertia& nominal)
+      : o(opts), models(m), nominal_inertia(nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity())) {
+    forward_kinematics(models.plant, o.initial_posture, kin);
+    pose0 = end_effector_pose(kin);
+    swing = {pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * kPi / o.swing_period};
+    std::get<0>(refs).position = pose0.head<2>();
+    phi_d = pose0(2);
+  }
 
-  PlanarKinematics<double, 3> kin;
-  forward_kinematics(models.plant, o.initial_posture, kin);
-  const Vec<double, 3> pose0 = end_effector_pose(kin);
-  const OrientationSwing swing{pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * kPi / o.swing_period};
-  const Mat<double, 3, 3> nominal_inertia = nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity());
-
-  res.controller = which;
-  res.model_error = err;
-  const long steps = static_cast<long>(std::llround((o.settle_time + o.duration) / o.period));
-  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-
-  Refs refs;
-  std::get<0>(refs).position = pose0.head<2>();
-  double phi_d = pose0(2);
-  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
-    const double t = static_cast<double>(stamp) * 1e-9;
+  // The task references at scenario time t: hold, then the swing.
+  const Refs& references(double t) {
     const bool swinging = t >= o.settle_time - 0.5 * o.period;
     double phid_d, phidd_d;
     swing.sample(swinging ? t - o.settle_time : 0.0, phi_d, phid_d, phidd_d);
@@ -118,12 +107,12 @@ void run_through_loop(Controller& controller, PaperController which, PaperModelE
     std::get<1>(refs).velocity(0) = phid_d;
     std::get<1>(refs).acceleration(0) = phidd_d;
     return refs;
-  };
+  }
 
-  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
-    if (is_fault(task.last_status())) res.faulted = true;
-    const double t = plant.time();
-    forward_kinematics(models.plant, plant.q(), kin);
+  // Table I's metrics (scored after the hold) and the CSV row of one cycle.
+  void record(double t, const Vec<double, 3>& q, const Vec<double, 3>& qd, const Vec<double, 3>& tau, bool keep_rows,
+              PaperCaseResult& res) {
+    forward_kinematics(models.plant, q, kin);
     const Vec<double, 3> pose = end_effector_pose(kin);
     const double dev = (pose.head<2>() - pose0.head<2>()).norm();
     const double phi_err = wrap_angle(phi_d - pose(2)) * kRadToDeg;
@@ -135,12 +124,41 @@ void run_through_loop(Controller& controller, PaperController which, PaperModelE
       res.max_orientation_error_deg = std::max(res.max_orientation_error_deg, std::abs(phi_err));
       if (!std::isfinite(dev)) res.max_ee_deviation_m = INFINITY;
     }
-    if (keep_rows) {
-      const auto& q = plant.q();
-      const auto& qd = plant.qd();
+    if (keep_rows)
       res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), tau(0), tau(1), tau(2), pose(0), pose(1), dev,
                           pose(2), phi_d, phi_err});
-    }
+  }
+
+  const PaperScenarioOptions& o;
+  const PaperCaseModels& models;
+  Mat<double, 3, 3> nominal_inertia;
+  PlanarKinematics<double, 3> kin;
+  Vec<double, 3> pose0;
+  OrientationSwing swing;
+  Refs refs;
+  double phi_d = 0.0;
+};
+
+template <typename Controller>
+void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
+                      const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
+                      bool keep_rows, PaperCaseResult& res) {
+  PlanarPlant<double, 3>::Config pc;
+  pc.model = models.plant;
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  PlanarPlant<double, 3> plant(pc);
+  plant.reset(o.initial_posture);
+
+  PaperProbe probe(o, models, nominal);
+  res.controller = which;
+  res.model_error = err;
+  const long steps = static_cast<long>(std::llround((o.settle_time + o.duration) / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  auto references_at = [&](hal::TimeNs stamp) -> const Refs& { return probe.references(static_cast<double>(stamp) * 1e-9); };
+  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
+    if (is_fault(task.last_status())) res.faulted = true;
+    probe.record(plant.time(), plant.q(), plant.qd(), tau, keep_rows, res);
   };
   ScenarioClock clock(o.realtime);
   const InProcessRunStats stats =
@@ -177,6 +195,83 @@ PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const
     }
   }
   return res;
+}
+
+namespace {
+
+// The OSFTDE case over any bus, measured from the samples (see the header).
+template <typename Bus>
+BusCaseResult run_osftde_on_bus(Bus& bus, PaperModelError err, const PaperScenarioOptions& o,
+                                const NominalInertia& nominal, bool keep_rows, const BusCaseOptions& b) {
+  BusCaseResult out;
+  PaperCaseResult& res = out.paper;
+  res.controller = PaperController::osftde;
+  res.model_error = err;
+  const PaperCaseModels models = paper_case_models(err, o.relative_error);
+  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
+  Osftde controller({models.controller_inertia, nominal.inverse, o.period, make_gains(o), limit});
+
+  PaperProbe probe(o, models, nominal);
+  const std::uint64_t steps = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  bool started = false;
+  hal::TimeNs t0 = 0;
+  auto scenario_time = [&](hal::TimeNs stamp) { return static_cast<double>(stamp - t0) * 1e-9; };
+  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
+    if (!started) {  // the first sample in running mode is the scenario's t = 0
+      started = true;
+      t0 = stamp;
+    }
+    return probe.references(scenario_time(stamp));
+  };
+  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
+    if (task.mode() != hal::ControlMode::running && out.running_cycles == 0) return true;  // bringing up, enabling
+    if (is_fault(task.last_status())) res.faulted = true;
+    const auto& s = task.last_sample();
+    probe.record(scenario_time(s.stamp), s.joints.q, s.joints.qd, tau, keep_rows, res);
+    ++out.running_cycles;
+    return task.mode() == hal::ControlMode::running && out.running_cycles < steps + 1;
+  };
+  typename hal::ControlTask<Bus, Osftde>::Config tc;
+  tc.collect_timeout = b.collect_timeout;
+  tc.enable_timeout = b.enable_timeout;
+  hal::RingTrace<256> trace;
+  ScenarioClock clock(o.realtime);
+  // Room for bring-up, enabling and the stop on top of the scenario's own ticks.
+  const std::uint64_t max_ticks = steps + 1 + 600'000;
+  out.loop = hal::run_control_loop(clock, bus, controller, kPaperSchedule, tc, max_ticks, references_at, after_cycle,
+                                   trace, b.report, b.stop);
+  res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
+  res.loop = out.loop.loop;
+  res.wakeup_latency = out.loop.wakeup_latency;
+  res.control_compute = out.loop.control_compute;
+  return out;
+}
+
+}  // namespace
+
+BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, PaperModelError e,
+                                        const PaperScenarioOptions& o, const NominalInertia& nominal, bool keep_rows,
+                                        const BusCaseOptions& b) {
+  hal::canopen::CanOpenBus<double, 3> bus(master);
+  return run_osftde_on_bus(bus, e, o, nominal, keep_rows, b);
+}
+
+BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
+                                            const PaperScenarioOptions& o, const NominalInertia& nominal,
+                                            bool keep_rows) {
+  const PaperCaseModels models = paper_case_models(e, o.relative_error);
+  PlanarPlant<double, 3>::Config pc;
+  pc.model = models.plant;
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  PlanarPlant<double, 3> plant(pc);
+  plant.reset(o.initial_posture);
+  InProcessBus<double, 3, PlanarPlant<double, 3>> inner(plant);
+  JointMapBus<InProcessBus<double, 3, PlanarPlant<double, 3>>> bus(inner, map);
+  PaperScenarioOptions virtual_time = o;
+  virtual_time.realtime = false;
+  return run_osftde_on_bus(bus, e, virtual_time, nominal, keep_rows, BusCaseOptions{});
 }
 
 }  // namespace osftde::sim

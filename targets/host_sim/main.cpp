@@ -19,7 +19,7 @@
 #include <filesystem>
 #include <string>
 
-#include "osftde/hal/realtime.hpp"
+#include "osftde/hal/linux/realtime.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"

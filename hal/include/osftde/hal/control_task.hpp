@@ -1,17 +1,21 @@
-// The control task and its supervision, over any Bus and any controller.
+// The control task and its supervision, over any Bus and any controller, with
+// the drives' lifecycle around the control cycle:
 //
-// Each control cycle: read the bus; on a valid sample run the controller's
-// step() with the task references for this instant and write its torque. The
-// reaction to bad input is defined here, in one place:
-//  - a sample that is not valid (drive timeout) or carries fault bits: the
-//    cycle commands zero torque; after `max_missed_samples` consecutive bad
-//    cycles the task latches a safe stop;
-//  - a controller fault (non-finite input or output): safe stop;
-//  - a bus that rejects a command: safe stop;
-//  - the supervision task (slower rate) latches a safe stop when the watchdog
-//    the control task kicks has expired.
-// In safe stop the task commands zero torque every cycle (safe torque off)
-// until reset(); braking is the drives' job once torque is off.
+//   bringing_up -> enabling -> running -> stopping -> stopped
+//   and to fault from bringing_up (the drives could not be configured) or
+//   from stopping (they did not report standstill within stop_timeout).
+//
+// Each tick (the control task runs first, at the tick's release): the bus's
+// SYNC; in bringing_up the bus's bring-up step; otherwise this cycle's samples
+// (collected with a deadline), then the mode's work, then the torque (and with
+// it the drives' controlword) written. Every mode change is traced
+// (TraceEvent::mode_change, value = ControlMode).
+//
+// The reaction to each fault is one table, kFaultReactions below, not spread
+// over branches: what the drives are asked to do, and whether the task goes on
+// cycling. Zero torque is what the task commands in every cycle after a fault;
+// the drives do better where they can (a CiA 402 quick stop decelerates the
+// joint and then applies the brake).
 #pragma once
 
 #include <cstdint>
@@ -23,18 +27,75 @@
 
 namespace osftde::hal {
 
-enum class SafeStopReason : std::uint8_t { none = 0, missed_samples, drive_fault, controller_fault, bus_rejected, watchdog };
+enum class ControlMode : std::uint8_t { bringing_up = 0, enabling, running, stopping, stopped, fault };
+
+inline const char* to_string(ControlMode m) {
+  switch (m) {
+    case ControlMode::bringing_up: return "bringing_up";
+    case ControlMode::enabling: return "enabling";
+    case ControlMode::running: return "running";
+    case ControlMode::stopping: return "stopping";
+    case ControlMode::stopped: return "stopped";
+    case ControlMode::fault: return "fault";
+  }
+  return "?";
+}
+
+enum class SafeStopReason : std::uint8_t {
+  none = 0,
+  missed_samples,    // more than max_missed_samples cycles in a row without a valid sample
+  drive_fault,       // a drive reports fault (CiA 402 fault / fault reaction, EMCY)
+  drive_left_enabled,// a drive left operation enabled on its own (its own quick stop: lost heartbeat, RPDO timeout)
+  controller_fault,  // non-finite input or output of the controller
+  bus_rejected,      // the bus refused a command
+  watchdog,          // the control task stopped running on time
+  link_lost,         // a drive's heartbeat timed out, or its bus went off
+  bring_up_failed,   // the drives could not be configured
+  enable_timeout,    // the drives did not reach operation enabled in time
+  stop_timeout,      // the drives did not report standstill in time after a stop
+  requested,         // the operator asked for a stop (SIGINT, end of the run)
+};
 
 inline const char* to_string(SafeStopReason r) {
   switch (r) {
     case SafeStopReason::none: return "none";
     case SafeStopReason::missed_samples: return "missed_samples";
     case SafeStopReason::drive_fault: return "drive_fault";
+    case SafeStopReason::drive_left_enabled: return "drive_left_enabled";
     case SafeStopReason::controller_fault: return "controller_fault";
     case SafeStopReason::bus_rejected: return "bus_rejected";
     case SafeStopReason::watchdog: return "watchdog";
+    case SafeStopReason::link_lost: return "link_lost";
+    case SafeStopReason::bring_up_failed: return "bring_up_failed";
+    case SafeStopReason::enable_timeout: return "enable_timeout";
+    case SafeStopReason::stop_timeout: return "stop_timeout";
+    case SafeStopReason::requested: return "requested";
   }
   return "?";
+}
+
+// What each fault asks of the drives, in one place.
+struct FaultReaction {
+  SafeStopReason reason;
+  DriveRequest drives;  // quick_stop: decelerate, then brake; disable: torque off at once, brake
+};
+inline constexpr FaultReaction kFaultReactions[] = {
+    {SafeStopReason::missed_samples, DriveRequest::quick_stop},
+    {SafeStopReason::drive_fault, DriveRequest::quick_stop},         // the others stop too; the faulted one reacts itself
+    {SafeStopReason::drive_left_enabled, DriveRequest::quick_stop},
+    {SafeStopReason::controller_fault, DriveRequest::quick_stop},
+    {SafeStopReason::bus_rejected, DriveRequest::quick_stop},
+    {SafeStopReason::watchdog, DriveRequest::quick_stop},
+    {SafeStopReason::link_lost, DriveRequest::quick_stop},           // the drive on the lost link stops on its own timeout
+    {SafeStopReason::bring_up_failed, DriveRequest::disable},        // nothing was enabled: keep it so
+    {SafeStopReason::enable_timeout, DriveRequest::disable},
+    {SafeStopReason::stop_timeout, DriveRequest::disable},           // the quick stop did not finish: torque off, brake
+    {SafeStopReason::requested, DriveRequest::quick_stop},
+};
+constexpr DriveRequest reaction_to(SafeStopReason r) {
+  for (const auto& f : kFaultReactions)
+    if (f.reason == r) return f.drives;
+  return DriveRequest::disable;
 }
 
 template <typename Bus, typename Controller>
@@ -47,75 +108,152 @@ class ControlTask {
   struct Config {
     int max_missed_samples = 3;
     TimeNs watchdog_timeout = 5 * kNsPerMs;
+    TimeNs collect_timeout = 500 * kNsPerUs;  // after the SYNC, on the bus's clock
+    TimeNs enable_timeout = 2 * kNsPerS;      // enabling -> running, on the loop's clock
+    TimeNs stop_timeout = 2 * kNsPerS;        // stopping -> stopped
   };
 
   ControlTask(Bus& bus, Controller& controller, TraceSink& trace, const Config& config)
       : bus_(bus), controller_(controller), trace_(trace), config_(config), watchdog_(config.watchdog_timeout) {}
 
-  // One control cycle at time `now`. `references_at(stamp)` gives the task
-  // references for the instant the sample was taken. Returns the torque commanded.
+  // One control cycle at time `now` (the tick's release). `references_at(stamp)`
+  // gives the task references for the instant the sample was taken. Returns
+  // the torque commanded.
   template <typename ReferenceSource>
   const Vec<Scalar, N>& cycle(TimeNs now, ReferenceSource&& references_at) {
-    JointSample<Scalar, N> sample;
-    const BusResult r = bus_.read(sample);
     command_.setZero();
     last_status_ = StepStatus::ok;
-    if (stop_reason_ == SafeStopReason::none) {
-      if (r != BusResult::ok || !sample.valid || sample.fault_bits != 0) {
-        trace_.event(now, TraceEvent::bus_error, static_cast<std::int64_t>(r));
-        if (sample.fault_bits != 0) {
-          safe_stop(now, SafeStopReason::drive_fault);
-        } else if (++missed_ > config_.max_missed_samples) {
-          safe_stop(now, SafeStopReason::missed_samples);
-        }
-      } else {
-        missed_ = 0;
-        const StepOutput<Scalar, N> out = controller_.step(sample.joints, references_at(sample.stamp));
-        last_status_ = out.status;
-        if (is_fault(out.status)) {
-          trace_.event(now, TraceEvent::controller_fault, static_cast<std::int64_t>(out.status));
-          safe_stop(now, SafeStopReason::controller_fault);
-        } else {
-          command_ = out.torque;
-        }
+    watchdog_.kick(now);
+    bus_.sync(now);
+    if (mode_ == ControlMode::bringing_up) {
+      const BringUp b = bus_.bring_up(now);
+      if (b == BringUp::failed) {
+        stop(now, SafeStopReason::bring_up_failed);
+        set_mode(now, ControlMode::fault);
+        return command_;
+      }
+      if (b == BringUp::in_progress) return command_;
+      bus_.request(DriveRequest::enable);
+      set_mode(now, ControlMode::enabling);
+    }
+    if (mode_ == ControlMode::fault) {
+      bus_.write(command_);
+      return command_;
+    }
+    JointSample<Scalar, N> sample;
+    const BusResult r = bus_.collect(sample, bus_deadline(now));
+    last_sample_ = sample;
+    const DriveSummary drives = bus_.drives();
+    if (mode_ == ControlMode::enabling) {
+      if (drives.any_fault) {
+        stop(now, SafeStopReason::drive_fault);
+      } else if (drives.all_enabled) {
+        set_mode(now, ControlMode::running);  // and control on this very sample
+      } else if (now - mode_since_ > config_.enable_timeout) {
+        stop(now, SafeStopReason::enable_timeout);
       }
     }
-    if (bus_.write(command_) != BusResult::ok && stop_reason_ == SafeStopReason::none) {
-      safe_stop(now, SafeStopReason::bus_rejected);
+    if (mode_ == ControlMode::running) run(now, r, sample, drives, references_at);
+    if (mode_ == ControlMode::stopping) {
+      if (drives.all_stopped) {
+        set_mode(now, ControlMode::stopped);
+      } else if (now - mode_since_ > config_.stop_timeout) {
+        // The drives did not report standstill: torque off (their brakes) and
+        // fault, keeping the reason the stop began with.
+        trace_.event(now, TraceEvent::safe_stop, static_cast<std::int64_t>(SafeStopReason::stop_timeout));
+        bus_.request(reaction_to(SafeStopReason::stop_timeout));
+        set_mode(now, ControlMode::fault);
+      }
+    }
+    if (bus_.write(command_) != BusResult::ok && mode_ == ControlMode::running) {
+      stop(now, SafeStopReason::bus_rejected);
       command_.setZero();
       bus_.write(command_);
     }
-    watchdog_.kick(now);
-    last_sample_ = sample;
     return command_;
   }
 
-  // Supervision (slower rate): the watchdog.
+  // Supervision (slower rate): the bus's slow work (heartbeats, EMCY, bus
+  // state) and the watchdog.
   void supervise(TimeNs now) {
-    if (stop_reason_ == SafeStopReason::none && watchdog_.expired(now)) {
+    bus_.poll(now);
+    if (mode_ == ControlMode::running && bus_.drives().link_lost) stop(now, SafeStopReason::link_lost);
+    if (!stopped() && watchdog_.expired(now)) {
       trace_.event(now, TraceEvent::watchdog_expired, 0);
-      safe_stop(now, SafeStopReason::watchdog);
+      stop(now, SafeStopReason::watchdog);
       command_.setZero();
       bus_.write(command_);
     }
   }
 
+  // An orderly stop asked from outside (end of the run, SIGINT): a quick stop.
+  void request_stop(TimeNs now) {
+    if (mode_ == ControlMode::fault || mode_ == ControlMode::stopped) return;
+    if (stop_reason_ == SafeStopReason::none) stop(now, SafeStopReason::requested);
+  }
+
+  // Back to enabling after a stop (the operator's reset): the latch is cleared
+  // and the drives asked to enable again.
   void reset() {
+    if (mode_ == ControlMode::bringing_up) return;
     stop_reason_ = SafeStopReason::none;
     missed_ = 0;
     controller_.reset();
+    bus_.request(DriveRequest::enable);
+    mode_ = ControlMode::enabling;
   }
 
   bool stopped() const { return stop_reason_ != SafeStopReason::none; }
   SafeStopReason stop_reason() const { return stop_reason_; }
+  ControlMode mode() const { return mode_; }
   StepStatus last_status() const { return last_status_; }
   const JointSample<Scalar, N>& last_sample() const { return last_sample_; }
   const Vec<Scalar, N>& command() const { return command_; }
 
  private:
-  void safe_stop(TimeNs now, SafeStopReason why) {
+  template <typename ReferenceSource>
+  void run(TimeNs now, BusResult r, const JointSample<Scalar, N>& sample, const DriveSummary& drives,
+           ReferenceSource&& references_at) {
+    if (drives.any_fault || sample.fault_bits != 0) {
+      trace_.event(now, TraceEvent::bus_error, static_cast<std::int64_t>(r));
+      stop(now, SafeStopReason::drive_fault);
+      return;
+    }
+    if (!drives.all_enabled) {
+      stop(now, SafeStopReason::drive_left_enabled);
+      return;
+    }
+    if (r != BusResult::ok || !sample.valid) {
+      trace_.event(now, TraceEvent::bus_error, static_cast<std::int64_t>(r));
+      if (++missed_ > config_.max_missed_samples) stop(now, SafeStopReason::missed_samples);
+      return;
+    }
+    missed_ = 0;
+    const StepOutput<Scalar, N> out = controller_.step(sample.joints, references_at(sample.stamp));
+    last_status_ = out.status;
+    if (is_fault(out.status)) {
+      trace_.event(now, TraceEvent::controller_fault, static_cast<std::int64_t>(out.status));
+      stop(now, SafeStopReason::controller_fault);
+      return;
+    }
+    command_ = out.torque;
+  }
+
+  TimeNs bus_deadline(TimeNs) const { return bus_.now() + config_.collect_timeout; }
+
+  void stop(TimeNs now, SafeStopReason why) {
+    if (stop_reason_ != SafeStopReason::none) return;
     stop_reason_ = why;
     trace_.event(now, TraceEvent::safe_stop, static_cast<std::int64_t>(why));
+    bus_.request(reaction_to(why));
+    if (mode_ != ControlMode::fault) set_mode(now, why == SafeStopReason::bring_up_failed ? ControlMode::fault : ControlMode::stopping);
+  }
+
+  void set_mode(TimeNs now, ControlMode m) {
+    if (m == mode_) return;
+    mode_ = m;
+    mode_since_ = now;
+    trace_.event(now, TraceEvent::mode_change, static_cast<std::int64_t>(m));
   }
 
   Bus& bus_;
@@ -127,6 +265,8 @@ class ControlTask {
   JointSample<Scalar, N> last_sample_{};
   StepStatus last_status_ = StepStatus::ok;
   SafeStopReason stop_reason_ = SafeStopReason::none;
+  ControlMode mode_ = ControlMode::bringing_up;
+  TimeNs mode_since_ = 0;
   int missed_ = 0;
 };
 

@@ -3,7 +3,7 @@
 // A Clock, as the loop uses it (no virtual calls on the hot path):
 //   TimeNs now();                     monotonic time
 //   void sleep_until(TimeNs t);       absolute-time sleep; returns at or after t
-// PosixClock (posix_clock.hpp) is the Linux one; sim/ has a virtual clock.
+// PosixClock (linux/posix_clock.hpp) is the Linux one; sim/ has a virtual clock.
 #pragma once
 
 #include <cstdint>

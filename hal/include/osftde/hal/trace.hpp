@@ -16,7 +16,8 @@ enum class TraceEvent : std::uint8_t {
   controller_fault, // value = StepStatus
   bus_error,        // value = BusResult
   watchdog_expired,
-  safe_stop,
+  safe_stop,        // value = SafeStopReason
+  mode_change,      // value = ControlMode entered
 };
 
 class TraceSink {

@@ -7,6 +7,11 @@
 // Fault injection for tests: drop_samples() makes the drives stop answering
 // (read() returns timeout, the plant keeps the last command for that period);
 // set_fault_bits() makes them report a fault.
+//
+// Its lifecycle is immediate: bring-up and enabling are done when asked; a
+// quick stop, a disable or a shutdown can only mean zero torque here (there
+// is no drive to decelerate the joint or brake it), and the drives count as
+// stopped at once.
 #pragma once
 
 #include <cmath>
@@ -20,7 +25,26 @@ template <typename Scalar, int N, typename Plant = PlanarPlant<Scalar, N>>
 class InProcessBus {
  public:
   static_assert(Plant::N == N, "the bus carries as many joints as the plant has");
+  using value_type = Scalar;
+  static constexpr int joints = N;
   explicit InProcessBus(Plant& plant) : plant_(plant) {}
+
+  hal::BringUp bring_up(hal::TimeNs) { return hal::BringUp::done; }
+  void request(hal::DriveRequest r) {
+    enabled_ = r == hal::DriveRequest::enable;
+    if (!enabled_) pending_.setZero();
+  }
+  hal::DriveSummary drives() const {
+    hal::DriveSummary d;
+    d.all_enabled = enabled_;
+    d.all_stopped = !enabled_;
+    d.any_fault = fault_bits_ != 0;
+    return d;
+  }
+  void sync(hal::TimeNs) {}
+  void poll(hal::TimeNs) {}
+  hal::TimeNs now() const { return 0; }  // collect() never waits
+  hal::BusResult collect(hal::JointSample<Scalar, N>& out, hal::TimeNs) { return read(out); }
 
   hal::BusResult read(hal::JointSample<Scalar, N>& out) {
     if (started_) plant_.step(pending_);
@@ -35,11 +59,16 @@ class InProcessBus {
     }
     out.joints = plant_.measure();
     out.valid = true;
+    for (auto& j : out.joint) j = {true, 0, out.stamp};
     return fault_bits_ ? hal::BusResult::fault : hal::BusResult::ok;
   }
 
   hal::BusResult write(const Vec<Scalar, N>& torque) {
     ++stats_.writes;
+    if (!enabled_) {
+      pending_.setZero();
+      return hal::BusResult::ok;
+    }
     if (!torque.allFinite()) {
       ++stats_.rejected_commands;
       pending_.setZero();
@@ -61,6 +90,7 @@ class InProcessBus {
   Vec<Scalar, N> pending_ = Vec<Scalar, N>::Zero();
   hal::BusStats stats_{};
   bool started_ = false;
+  bool enabled_ = true;  // in-process drives are on until asked to stop
   bool dropping_ = false;
   std::uint32_t fault_bits_ = 0;
 };

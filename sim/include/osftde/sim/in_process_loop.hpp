@@ -1,6 +1,6 @@
 // A controller against the plant through the firmware's loop, as the drives
-// would see it: the in-process bus over the plant, hal::ControlTask, and
-// hal::CyclicExecutive running a control, a supervision and a telemetry task.
+// would see it: the in-process bus over the plant in hal::run_control_loop
+// (the control task, supervision, telemetry on the static schedule).
 // Both papers' scenarios run through this one function; what they measure is
 // their `after_cycle` callback, called after every control cycle with the
 // torque the task commanded and the task itself.
@@ -9,9 +9,8 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "osftde/hal/control_task.hpp"
-#include "osftde/hal/cyclic_executive.hpp"
-#include "osftde/hal/posix_clock.hpp"
+#include "osftde/hal/control_loop.hpp"
+#include "osftde/hal/linux/posix_clock.hpp"
 #include "osftde/hal/trace.hpp"
 #include "osftde/sim/in_process_bus.hpp"
 #include "osftde/sim/virtual_clock.hpp"
@@ -55,19 +54,17 @@ InProcessRunStats run_in_process_loop(ScenarioClock& clock, Plant& plant, Contro
   using Bus = InProcessBus<typename Plant::Scalar, Plant::N, Plant>;
   Bus bus(plant);
   hal::RingTrace<256> trace;
-  hal::ControlTask<Bus, Controller> task(bus, controller, trace, {});
-  auto control = [&](std::uint64_t, hal::TimeNs now) { after_cycle(task.cycle(now, references_at), task); };
-  auto supervision = [&](std::uint64_t, hal::TimeNs now) { task.supervise(now); };
-  auto telemetry = [](std::uint64_t, hal::TimeNs) {};
-  hal::CyclicExecutive<ScenarioClock, 3, decltype(control), decltype(supervision), decltype(telemetry)> loop(
-      clock, schedule, trace, control, supervision, telemetry);
-  if (report) loop.set_report_stream(report);  // at the end, and on SIGUSR1
-  loop.run(ticks);
+  auto every_cycle = [&](const auto& tau, const auto& task) {
+    after_cycle(tau, task);
+    return true;  // the scenario runs its ticks to the end, also after a safe stop
+  };
+  const hal::ControlLoopStats s =
+      hal::run_control_loop(clock, bus, controller, schedule, {}, ticks, references_at, every_cycle, trace, report);
   InProcessRunStats stats;
-  stats.safe_stop = task.stopped();
-  stats.loop = loop.counters();
-  stats.wakeup_latency = loop.wakeup_latency();
-  stats.control_compute = loop.task_compute(0);
+  stats.safe_stop = s.stop_reason != hal::SafeStopReason::none;
+  stats.loop = s.loop;
+  stats.wakeup_latency = s.wakeup_latency;
+  stats.control_compute = s.control_compute;
   return stats;
 }
 

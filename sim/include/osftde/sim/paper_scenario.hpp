@@ -4,10 +4,12 @@
 // swing in the null space of the first.
 #pragma once
 
+#include <atomic>
 #include <string>
 #include <vector>
 
-#include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/hal/control_loop.hpp"
+#include "osftde/hal/canopen/master.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/types.hpp"
 
@@ -79,5 +81,31 @@ PaperCaseModels paper_case_models(PaperModelError e, double relative_error);
 
 PaperCaseResult run_paper_case(PaperController c, PaperModelError e, const PaperScenarioOptions& o,
                                const NominalInertia& nominal, bool keep_rows);
+
+// The OSFTDE row of the experiment over a bus the caller does not simulate:
+// the firmware's CANopen bus (HIL), or the in-process bus seen through the
+// joint map (sim/joint_map_bus.hpp), which is what the HIL run must equal.
+// No plant on this side: metrics and rows come from the measured joint state
+// (encoder-quantized), and the scenario's time starts at the first sample in
+// running mode (bring-up and enabling take ticks before it). After the last
+// scored sample the drives are quick-stopped and the loop runs until they
+// report standstill. `stop` (SIGINT) ends the run early the same way.
+struct BusCaseOptions {
+  hal::TimeNs collect_timeout = 500 * hal::kNsPerUs;  // on the bus's clock, after the SYNC
+  hal::TimeNs enable_timeout = 2 * hal::kNsPerS;
+  const std::atomic<bool>* stop = nullptr;
+  std::FILE* report = nullptr;  // the loop's timing report (realtime runs)
+};
+struct BusCaseResult {
+  PaperCaseResult paper;
+  hal::ControlLoopStats loop{};
+  std::uint64_t running_cycles = 0;
+};
+BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, PaperModelError e,
+                                        const PaperScenarioOptions& o, const NominalInertia& nominal, bool keep_rows,
+                                        const BusCaseOptions& b);
+BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
+                                            const PaperScenarioOptions& o, const NominalInertia& nominal,
+                                            bool keep_rows);
 
 }  // namespace osftde::sim

@@ -1,4 +1,4 @@
-#include "osftde/hal/realtime.hpp"
+#include "osftde/hal/linux/realtime.hpp"
 
 #include <sched.h>
 #include <sys/mman.h>

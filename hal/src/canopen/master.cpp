@@ -1,0 +1,488 @@
+#include "osftde/hal/canopen/master.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "osftde/hal/canopen/bus_load.hpp"
+#include "osftde/hal/canopen/objects.hpp"
+
+namespace osftde::hal::canopen {
+
+const char* to_string(MasterError e) {
+  switch (e) {
+    case MasterError::none: return "none";
+    case MasterError::invalid_config: return "invalid_config";
+    case MasterError::bus_overload: return "bus_overload";
+    case MasterError::no_boot_up: return "no_boot_up";
+    case MasterError::sdo_timeout: return "sdo_timeout";
+    case MasterError::sdo_abort: return "sdo_abort";
+    case MasterError::wrong_device: return "wrong_device";
+    case MasterError::mismatch: return "mismatch";
+    case MasterError::send_failed: return "send_failed";
+  }
+  return "?";
+}
+
+namespace {
+// 0x60C2: period = value * 10^index s, value 1..255, index -3..-6.
+bool interpolation_period(TimeNs period, std::uint8_t& value, std::int8_t& index) {
+  TimeNs unit = kNsPerMs;
+  for (std::int8_t e = -3; e >= -6; --e, unit /= 10) {
+    if (period % unit == 0 && period / unit <= 255 && period / unit >= 1) {
+      value = static_cast<std::uint8_t>(period / unit);
+      index = e;
+      return true;
+    }
+  }
+  return false;
+}
+}  // namespace
+
+CanOpenMaster::CanOpenMaster(CanIface* const* ifaces, const MasterConfig& config) : config_(config) {
+  tpdo1_ = config_.lean_tpdo1 ? kTpdo1Lean : kTpdo1Full;
+  if (config_.buses < 1 || config_.buses > kMaxBuses || config_.drives < 1 || config_.drives > kMaxDrives) {
+    fail(MasterError::invalid_config, -1, "drive or bus count out of range");
+    return;
+  }
+  for (int b = 0; b < config_.buses; ++b) {
+    ifaces_[static_cast<std::size_t>(b)] = ifaces[b];
+    if (ifaces[b] == nullptr) {
+      fail(MasterError::invalid_config, -1, "a bus of the group has no interface");
+      return;
+    }
+  }
+  int bad = -1;
+  const JointMapError je = validate_map(config_.channel.data(), config_.drives, config_.buses, bad);
+  if (je != JointMapError::ok) {
+    std::snprintf(error_text_, sizeof error_text_, "joint map, joint %d: %s", bad, to_string(je));
+    error_ = MasterError::invalid_config;
+    phase_ = Phase::failed;
+    return;
+  }
+  std::uint8_t value = 0;
+  std::int8_t index = 0;
+  if (!interpolation_period(config_.period, value, index)) {
+    fail(MasterError::invalid_config, -1, "control period not expressible as 0x60C2 (1..255 x 10^-3..-6 s)");
+    return;
+  }
+  // Worst-case bus load per bus: refuse what does not fit, say by how much.
+  for (int b = 0; b < config_.buses; ++b) {
+    BusLoadInput in;
+    for (int d = 0; d < config_.drives; ++d) in.nodes += config_.channel[static_cast<std::size_t>(d)].bus == b;
+    in.tpdo_bytes[0] = tpdo1_.bytes();
+    in.bitrate = config_.bitrate;
+    in.period = static_cast<double>(config_.period) * 1e-9;
+    in.heartbeat_period = config_.drive_heartbeat_ms * 1e-3;
+    const BusLoad load = bus_load(in);
+    utilisation_[static_cast<std::size_t>(b)] = load.utilisation;
+    if (!load.fits()) {
+      std::snprintf(error_text_, sizeof error_text_,
+                    "bus %d: %d drives need %d bits per cycle worst case (%.1f %% of %.0f bits per period, %.1f %% "
+                    "over); it allows %.0f Hz",
+                    b, in.nodes, load.bits_per_cycle, 100.0 * load.utilisation, in.bitrate * in.period,
+                    100.0 * (load.utilisation - 1.0), load.max_rate_hz);
+      error_ = MasterError::bus_overload;
+      phase_ = Phase::failed;
+      return;
+    }
+  }
+  // Receive exactly what the master consumes from each drive.
+  for (int b = 0; b < config_.buses; ++b) {
+    std::array<CanFilter, CanIface::kMaxFilters> filters{};
+    std::size_t n = 0;
+    for (int d = 0; d < config_.drives && n + 5 <= filters.size(); ++d) {
+      const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
+      if (c.bus != b) continue;
+      for (Function f : {Function::tpdo1, Function::tpdo2, Function::heartbeat, Function::emcy, Function::sdo_tx})
+        filters[n++] = {cob_id(f, c.node), 0x7FF};
+    }
+    ifaces_[static_cast<std::size_t>(b)]->set_filters(filters.data(), n);
+  }
+  build_steps();
+}
+
+void CanOpenMaster::fail(MasterError e, int drive, const char* what, std::uint32_t code) {
+  if (error_ != MasterError::none) return;
+  error_ = e;
+  phase_ = Phase::failed;
+  if (drive < 0) {
+    std::snprintf(error_text_, sizeof error_text_, "%s", what);
+  } else {
+    const JointChannel& c = config_.channel[static_cast<std::size_t>(drive)];
+    if (e == MasterError::sdo_abort) {
+      std::snprintf(error_text_, sizeof error_text_, "drive %d (bus %d, node %d): %s: abort 0x%08X %s", drive, c.bus,
+                    c.node, what, static_cast<unsigned>(code), sdo_abort_text(code));
+    } else {
+      std::snprintf(error_text_, sizeof error_text_, "drive %d (bus %d, node %d): %s", drive, c.bus, c.node, what);
+    }
+  }
+}
+
+void CanOpenMaster::build_steps() {
+  // The same list for every drive; node-relative COB-IDs are added when the step is issued.
+  std::uint8_t ip_value = 1;
+  std::int8_t ip_index = -3;
+  interpolation_period(config_.period, ip_value, ip_index);
+  int n = 0;
+  auto add = [&](bool w, std::uint16_t index, std::uint8_t sub, std::uint8_t size, std::uint32_t value,
+                 std::uint8_t check = 0) { steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check}; };
+  add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, 1);
+  add(false, od::supported_drive_modes, 0, 4, kSupportsCst, 2);
+  add(false, od::rated_torque, 0, 4, 0, 3);
+  add(false, od::encoder_increments, 1, 4, 0, 4);
+  add(true, od::max_torque, 0, 2, 0, 5);  // value from the joint map
+  add(true, od::modes_of_operation, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque));
+  add(true, od::interpolation_time_period, 1, 1, ip_value);
+  add(true, od::interpolation_time_period, 2, 1, static_cast<std::uint8_t>(ip_index));
+  add(true, od::abort_connection_option, 0, 2, static_cast<std::uint16_t>(config_.abort_connection));
+  add(true, od::quick_stop_option, 0, 2, static_cast<std::uint16_t>(config_.quick_stop_option));
+  add(true, od::producer_heartbeat_time, 0, 2, config_.drive_heartbeat_ms);
+  add(true, od::consumer_heartbeat_time, 1, 4,
+      static_cast<std::uint32_t>(config_.master_node) << 16 | config_.drive_consumer_ms);
+  // PDOs by the CiA 301 procedure; check 6 = COB-ID base + node (bit 31 in value kept).
+  auto pdo = [&](std::uint16_t comm, std::uint16_t map, Function f, const PdoMapping& m, bool rpdo) {
+    add(true, comm, 1, 4, kPdoCobIdInvalid | static_cast<std::uint32_t>(f), 6);
+    add(true, comm, 2, 1, kPdoSynchronous);
+    add(true, map, 0, 1, 0);
+    for (int i = 0; i < m.count; ++i)
+      add(true, map, static_cast<std::uint8_t>(i + 1), 4, m.entries[static_cast<std::size_t>(i)]);
+    add(true, map, 0, 1, m.count);
+    if (rpdo) add(true, comm, 5, 2, config_.rpdo_timeout_ms);
+    add(true, comm, 1, 4, static_cast<std::uint32_t>(f), 6);
+  };
+  pdo(od::rpdo_communication, od::rpdo_mapping, Function::rpdo1, kRpdo1, true);
+  pdo(od::tpdo_communication, od::tpdo_mapping, Function::tpdo1, tpdo1_, false);
+  pdo(od::tpdo_communication + 1, od::tpdo_mapping + 1, Function::tpdo2, kTpdo2, false);
+  step_count_ = n;
+}
+
+int CanOpenMaster::drive_of(int bus, std::uint8_t node) const {
+  for (int d = 0; d < config_.drives; ++d) {
+    const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
+    if (c.bus == bus && c.node == node) return d;
+  }
+  return -1;
+}
+
+bool CanOpenMaster::send(int bus, const CanFrame& f, TimeNs deadline) {
+  const CanResult r = ifaces_[static_cast<std::size_t>(bus)]->send(f, deadline);
+  if (r == CanResult::ok) return true;
+  ++stats_.tx_failures;
+  if (r == CanResult::bus_off) bus_off_ = true;
+  return false;
+}
+
+void CanOpenMaster::issue_sdo(int d, TimeNs now) {
+  const auto i = static_cast<std::size_t>(d);
+  const JointChannel& c = config_.channel[i];
+  SdoStep s = steps_[static_cast<std::size_t>(step_[i])];
+  if (s.check == 5) s.value = c.max_torque_per_mille;
+  if (s.check == 6) s.value += c.node;
+  SdoMessage m;
+  m.kind = s.write ? SdoKind::download_request : SdoKind::upload_request;
+  m.index = s.index;
+  m.subindex = s.sub;
+  m.size = s.write ? s.size : 0;
+  m.value = s.value;
+  if (!send(c.bus, encode_sdo(m, c.node), now + config_.sdo_timeout)) {
+    fail(MasterError::send_failed, d, "SDO request not sent");
+    return;
+  }
+  sdo_pending_[i] = true;
+  sdo_deadline_[i] = now + config_.sdo_timeout;
+}
+
+BringUp CanOpenMaster::bring_up(TimeNs) {
+  const TimeNs t = now();
+  switch (phase_) {
+    case Phase::failed: return BringUp::failed;
+    case Phase::done: return BringUp::done;
+    case Phase::idle:
+      for (int b = 0; b < config_.buses; ++b) send(b, encode_nmt({NmtCommand::reset_communication, 0}), t + config_.period);
+      phase_ = Phase::booting;
+      phase_deadline_ = t + config_.boot_timeout;
+      return BringUp::in_progress;
+    default: break;
+  }
+  // Wait up to one period for answers, then take whatever else is queued.
+  for (int b = 0; b < config_.buses; ++b) drain(t + config_.period / config_.buses, b, false);
+  const TimeNs t1 = now();
+  if (phase_ == Phase::booting) {
+    bool all = true;
+    for (int d = 0; d < config_.drives; ++d) all = all && views_[static_cast<std::size_t>(d)].booted;
+    if (all) {
+      phase_ = Phase::configuring;
+      for (int d = 0; d < config_.drives && phase_ != Phase::failed; ++d) issue_sdo(d, t1);
+    } else if (t1 > phase_deadline_) {
+      for (int d = 0; d < config_.drives; ++d)
+        if (!views_[static_cast<std::size_t>(d)].booted) {
+          fail(MasterError::no_boot_up, d, "no boot-up message after NMT reset communication");
+          break;
+        }
+    }
+  }
+  if (phase_ == Phase::configuring) {
+    bool all = true;
+    for (int d = 0; d < config_.drives; ++d) {
+      const auto i = static_cast<std::size_t>(d);
+      if (step_[i] >= step_count_) continue;
+      all = false;
+      if (sdo_pending_[i] && t1 > sdo_deadline_[i]) {
+        char what[64];
+        std::snprintf(what, sizeof what, "no SDO answer for 0x%04X:%02X",
+                      steps_[static_cast<std::size_t>(step_[i])].index, steps_[static_cast<std::size_t>(step_[i])].sub);
+        fail(MasterError::sdo_timeout, d, what);
+      }
+    }
+    if (all && phase_ == Phase::configuring) {
+      for (int d = 0; d < config_.drives; ++d) {
+        const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
+        views_[static_cast<std::size_t>(d)].configured = true;
+        send(c.bus, encode_nmt({NmtCommand::start, c.node}), t1 + config_.period);
+      }
+      phase_ = Phase::done;
+    }
+  }
+  if (phase_ == Phase::failed) return BringUp::failed;
+  return phase_ == Phase::done ? BringUp::done : BringUp::in_progress;
+}
+
+void CanOpenMaster::drain(TimeNs deadline, int bus, bool until_complete) {
+  CanIface& iface = *ifaces_[static_cast<std::size_t>(bus)];
+  CanFrame f;
+  bool first = true;
+  for (;;) {
+    if (until_complete && bus_complete(bus)) return;
+    // Only the first receive waits (or every one, while the cycle's frames are incomplete).
+    const TimeNs d = (first || until_complete) ? deadline : iface.now();
+    const CanResult r = iface.receive(f, d);
+    first = false;
+    if (r == CanResult::bus_off) bus_off_ = true;
+    if (r != CanResult::ok) return;
+    dispatch(f, bus);
+  }
+}
+
+void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
+  std::uint8_t node = 0;
+  if ((node = node_of(Function::tpdo1, f.id)) != 0 || (node = node_of(Function::tpdo2, f.id)) != 0) {
+    const int d = drive_of(bus, node);
+    if (d < 0) {
+      ++stats_.unexpected_frames;
+      return;
+    }
+    const auto i = static_cast<std::size_t>(d);
+    DriveView& v = views_[i];
+    std::uint32_t values[8] = {};
+    const bool first_pdo = f.id == cob_id(Function::tpdo1, node);
+    if (!unpack_pdo(first_pdo ? tpdo1_ : kTpdo2, f, values)) {
+      ++stats_.malformed_frames;
+      return;
+    }
+    if (first_pdo) {
+      v.statusword = static_cast<std::uint16_t>(values[0]);
+      v.state = cia402::decode_statusword(v.statusword);
+      v.position = as_signed(values[1], 32);
+      if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
+      fresh_[i] |= 1;
+      stamp_[i] = f.stamp ? f.stamp : now();
+    } else {
+      v.velocity = as_signed(values[0], 32);
+      fresh_[i] |= 2;
+    }
+    return;
+  }
+  Heartbeat hb;
+  if (decode_heartbeat(f, hb)) {
+    const int d = drive_of(bus, hb.node);
+    if (d < 0) {
+      ++stats_.unexpected_frames;
+      return;
+    }
+    DriveView& v = views_[static_cast<std::size_t>(d)];
+    v.nmt = hb.state;
+    v.last_heartbeat = now();
+    v.heartbeat_lost = false;
+    if (hb.state == NmtState::boot_up) {
+      v.booted = true;
+      // A drive that boots again after bring-up has lost its configuration.
+      if (phase_ == Phase::done) v.heartbeat_lost = true;
+    }
+    return;
+  }
+  Emergency e;
+  if (decode_emcy(f, e)) {
+    const int d = drive_of(bus, e.node);
+    ++stats_.emergencies;
+    if (d >= 0) {
+      views_[static_cast<std::size_t>(d)].last_emcy = e.error_code;
+      ++views_[static_cast<std::size_t>(d)].emcy_count;
+    }
+    return;
+  }
+  SdoMessage m;
+  if (decode_sdo(f, true, m, node)) {
+    const int d = drive_of(bus, node);
+    if (d < 0 || phase_ != Phase::configuring) {
+      ++stats_.unexpected_frames;
+      return;
+    }
+    const auto i = static_cast<std::size_t>(d);
+    if (!sdo_pending_[i]) {
+      ++stats_.unexpected_frames;
+      return;
+    }
+    const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
+    char what[96];
+    std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
+    if (m.index != s.index || m.subindex != s.sub) {
+      ++stats_.unexpected_frames;
+      return;
+    }
+    if (m.kind == SdoKind::abort) {
+      fail(MasterError::sdo_abort, d, what, m.value);
+      return;
+    }
+    if (m.kind != (s.write ? SdoKind::download_response : SdoKind::upload_response)) {
+      ++stats_.malformed_frames;
+      return;
+    }
+    const JointChannel& c = config_.channel[i];
+    if (!s.write) {
+      bool ok = true;
+      std::uint32_t expected = s.value;
+      if (s.check == 1) ok = m.value == s.value;
+      if (s.check == 2) ok = (m.value & s.value) == s.value;
+      if (s.check == 3) ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
+      if (s.check == 4) ok = m.value == (expected = c.counts_per_turn);
+      if (!ok) {
+        std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
+                      static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
+        fail(s.check == 1 || s.check == 2 ? MasterError::wrong_device : MasterError::mismatch, d, what);
+        return;
+      }
+    }
+    sdo_pending_[i] = false;
+    if (++step_[i] < step_count_) issue_sdo(d, now());
+    return;
+  }
+  if (node_of(Function::tpdo1, f.id) || node_of(Function::heartbeat, f.id) || node_of(Function::emcy, f.id) ||
+      node_of(Function::sdo_tx, f.id))
+    ++stats_.malformed_frames;
+  else
+    ++stats_.unexpected_frames;
+}
+
+bool CanOpenMaster::bus_complete(int bus) const {
+  for (int d = 0; d < config_.drives; ++d)
+    if (config_.channel[static_cast<std::size_t>(d)].bus == bus && fresh_[static_cast<std::size_t>(d)] != need_)
+      return false;
+  return true;
+}
+
+void CanOpenMaster::sync(TimeNs) {
+  if (phase_ != Phase::done) return;
+  const TimeNs t = now();
+  // Late frames of the last cycle first, so they are not taken for this one's.
+  for (int b = 0; b < config_.buses; ++b) drain(t, b, false);
+  fresh_.fill(0);
+  for (int b = 0; b < config_.buses; ++b) send(b, encode_sync(), t + config_.period / 2);
+  synced_ = true;
+}
+
+BusResult CanOpenMaster::collect(TimeNs deadline) {
+  ++stats_.reads;
+  // No SYNC this cycle (the tick in which bring-up finished): no TPDO will come.
+  if (phase_ != Phase::done || !synced_) return BusResult::timeout;
+  synced_ = false;
+  bool complete = true;
+  for (int b = 0; b < config_.buses; ++b) {
+    drain(deadline, b, true);
+    complete = complete && bus_complete(b);
+  }
+  if (bus_off_) return BusResult::fault;
+  if (!complete) {
+    ++stats_.timeouts;
+    return BusResult::timeout;
+  }
+  return BusResult::ok;
+}
+
+BusResult CanOpenMaster::write(const double* torque) {
+  ++stats_.writes;
+  if (phase_ != Phase::done) return BusResult::ok;
+  const TimeNs t = now();
+  cia402::State wanted = cia402::State::switch_on_disabled;
+  if (request_ == DriveRequest::enable) wanted = cia402::State::operation_enabled;
+  if (request_ == DriveRequest::quick_stop) wanted = cia402::State::quick_stop_active;
+  BusResult result = BusResult::ok;
+  for (int d = 0; d < config_.drives; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    const JointChannel& c = config_.channel[i];
+    const cia402::State s = views_[i].state;
+    std::uint16_t controlword = 0;
+    if (s == cia402::State::fault) {
+      // Only an enable request resets a fault: a rising edge of bit 7 every other cycle.
+      fault_reset_edge_[i] = request_ == DriveRequest::enable && !fault_reset_edge_[i];
+      controlword = fault_reset_edge_[i] ? cia402::cw::cmd_fault_reset : 0;
+    } else {
+      controlword = cia402::next_controlword(s, wanted, false);
+    }
+    std::int16_t per_mille = 0;
+    if (request_ == DriveRequest::enable && s == cia402::State::operation_enabled) {
+      if (!std::isfinite(torque[d])) {
+        ++stats_.rejected_commands;
+        result = BusResult::rejected;
+      } else {
+        per_mille = torque_per_mille(c, torque[d]);
+      }
+    }
+    const std::uint32_t values[2] = {controlword, static_cast<std::uint16_t>(per_mille)};
+    if (!send(c.bus, pack_pdo(kRpdo1, cob_id(Function::rpdo1, c.node), values), t + config_.period / 2))
+      result = bus_off_ ? BusResult::fault : BusResult::timeout;
+  }
+  return result;
+}
+
+void CanOpenMaster::poll(TimeNs) {
+  const TimeNs t = now();
+  if (t - last_master_heartbeat_ >= config_.master_heartbeat_ms * kNsPerMs) {
+    last_master_heartbeat_ = t;
+    const NmtState s = phase_ == Phase::done ? NmtState::operational : NmtState::pre_operational;
+    for (int b = 0; b < config_.buses; ++b) send(b, encode_heartbeat({config_.master_node, s}), t + config_.period);
+  }
+  for (int d = 0; d < config_.drives; ++d) {
+    DriveView& v = views_[static_cast<std::size_t>(d)];
+    if (v.booted && !v.heartbeat_lost && t - v.last_heartbeat > config_.heartbeat_timeout) {
+      v.heartbeat_lost = true;
+      ++stats_.heartbeat_timeouts;
+    }
+  }
+  for (int b = 0; b < config_.buses; ++b)
+    if (ifaces_[static_cast<std::size_t>(b)]->state() == CanBusState::bus_off) bus_off_ = true;
+}
+
+DriveSummary CanOpenMaster::drives() const {
+  DriveSummary s;
+  s.all_enabled = phase_ == Phase::done;
+  s.all_stopped = true;
+  for (int d = 0; d < config_.drives; ++d) {
+    const DriveView& v = views_[static_cast<std::size_t>(d)];
+    using cia402::State;
+    s.all_enabled = s.all_enabled && v.state == State::operation_enabled;
+    const bool holding = v.state == State::switch_on_disabled || v.state == State::ready_to_switch_on ||
+                         v.state == State::switched_on || v.state == State::fault;
+    s.all_stopped = s.all_stopped && holding;
+    s.any_fault = s.any_fault || v.state == State::fault || v.state == State::fault_reaction_active;
+    s.any_quick_stop = s.any_quick_stop || v.state == State::quick_stop_active;
+    s.link_lost = s.link_lost || v.heartbeat_lost;
+  }
+  s.link_lost = s.link_lost || bus_off_;
+  return s;
+}
+
+void CanOpenMaster::nmt_all(NmtCommand c) {
+  for (int b = 0; b < config_.buses; ++b) send(b, encode_nmt({c, 0}), now() + config_.period);
+}
+
+}  // namespace osftde::hal::canopen

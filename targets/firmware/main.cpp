@@ -1,0 +1,258 @@
+// Host HIL firmware: the OSFTDE controller of the paper's 3-DOF experiment
+// driving CiA 402 drives over SocketCAN (CANopen, cyclic synchronous torque),
+// through the same static loop and control task as the in-process runs.
+//
+//   firmware --iface vcan0[,vcan1] [--robot paper_3dof] [--split K] [--node-base 1]
+//            [--scenario paper] [--controller osftde] [--model-error none|inertia_5pct|params_5pct|payload_5pct]
+//            [--duration S] [--settle S] [--out DIR] [--realtime] [--full-tpdo]
+//            [--collect-timeout-ms MS] [--compare-inprocess [--tolerance T]]
+//
+// Brings the drives up (NMT, SDO configuration, PDO mapping, CiA 402 enable),
+// runs the scenario, quick-stops the drives, puts them back to
+// pre-operational and exits; SIGINT/SIGTERM end the run the same way. By
+// default the loop runs in lock-step with the bus (the drive emulator
+// advances its plant one period per SYNC, so results do not depend on the
+// host's speed); --realtime paces the SYNC on the wall clock instead.
+// --compare-inprocess also runs the same case over the in-process plant seen
+// through the same joint map and exits non-zero when a measured position
+// differs by more than --tolerance (default 0: the two must be identical).
+//
+// Writes DIR/hil_<controller>_<model error>.csv (the paper scenario's
+// columns, measured) and DIR/hil_summary.json.
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+
+#include "osftde/hal/canopen/master.hpp"
+#include "osftde/hal/linux/realtime.hpp"
+#include "osftde/hal/linux/socketcan.hpp"
+#include "osftde/sim/paper_report.hpp"
+#include "osftde/sim/paper_scenario.hpp"
+#include "osftde/sim/robot_joint_maps.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+struct Options {
+  std::string ifaces = "vcan0";
+  std::string robot = "paper_3dof", scenario = "paper", controller = "osftde", model_error = "none";
+  int split = -1, node_base = 1;
+  double duration = 4.0, settle = 1.0;
+  std::string out = "results/hil";
+  bool realtime = false, full_tpdo = false, compare = false;
+  double collect_timeout_ms = -1.0, tolerance = 0.0;
+};
+
+[[noreturn]] void usage(const char* why) {
+  std::fprintf(stderr,
+               "firmware: %s\nusage: firmware --iface vcan0[,vcan1] [--robot paper_3dof] [--split K] [--node-base 1]\n"
+               "  [--scenario paper] [--controller osftde] [--model-error none|inertia_5pct|params_5pct|payload_5pct]\n"
+               "  [--duration S] [--settle S] [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
+               "  [--compare-inprocess [--tolerance T]]\n",
+               why);
+  std::exit(2);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) usage(("missing value after " + a).c_str());
+      return argv[++i];
+    };
+    if (a == "--iface") o.ifaces = next();
+    else if (a == "--robot") o.robot = next();
+    else if (a == "--scenario") o.scenario = next();
+    else if (a == "--controller") o.controller = next();
+    else if (a == "--model-error") o.model_error = next();
+    else if (a == "--split") o.split = std::atoi(next().c_str());
+    else if (a == "--node-base") o.node_base = std::atoi(next().c_str());
+    else if (a == "--duration") o.duration = std::atof(next().c_str());
+    else if (a == "--settle") o.settle = std::atof(next().c_str());
+    else if (a == "--out") o.out = next();
+    else if (a == "--realtime") o.realtime = true;
+    else if (a == "--full-tpdo") o.full_tpdo = true;
+    else if (a == "--collect-timeout-ms") o.collect_timeout_ms = std::atof(next().c_str());
+    else if (a == "--compare-inprocess") o.compare = true;
+    else if (a == "--tolerance") o.tolerance = std::atof(next().c_str());
+    else usage(("unknown option " + a).c_str());
+  }
+  if (o.robot != "paper_3dof") usage("only --robot paper_3dof has a HIL scenario yet (the Panda's drives: see README)");
+  if (o.scenario != "paper") usage("only --scenario paper");
+  if (o.controller != "osftde") usage("only --controller osftde over CAN");
+  return o;
+}
+
+bool parse_error(const std::string& s, osftde::sim::PaperModelError& e) {
+  using osftde::sim::PaperModelError;
+  for (PaperModelError c : {PaperModelError::none, PaperModelError::inertia_5pct, PaperModelError::params_5pct,
+                            PaperModelError::payload_5pct})
+    if (s == osftde::sim::to_string(c)) {
+      e = c;
+      return true;
+    }
+  return false;
+}
+
+void print_can_stats(std::FILE* f, const char* name, const osftde::hal::CanStats& s, osftde::hal::CanBusState st) {
+  std::fprintf(f,
+               "%s: state %s, tx %llu, rx %llu, tx overflows %llu, tx dropped %llu, rx dropped %llu, rx timeouts %llu, "
+               "error frames %llu, bus-off %llu\n",
+               name, osftde::hal::to_string(st), static_cast<unsigned long long>(s.tx_frames),
+               static_cast<unsigned long long>(s.rx_frames), static_cast<unsigned long long>(s.tx_overflows),
+               static_cast<unsigned long long>(s.tx_dropped), static_cast<unsigned long long>(s.rx_dropped),
+               static_cast<unsigned long long>(s.rx_timeouts), static_cast<unsigned long long>(s.error_frames),
+               static_cast<unsigned long long>(s.bus_off));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace osftde;
+  namespace fs = std::filesystem;
+  const Options opt = parse(argc, argv);
+  sim::PaperModelError err{};
+  if (!parse_error(opt.model_error, err)) usage("unknown --model-error");
+
+  std::signal(SIGINT, [](int) { g_stop.store(true); });
+  std::signal(SIGTERM, [](int) { g_stop.store(true); });
+  if (opt.realtime) hal::setup_realtime({}).print(stdout);
+
+  // The buses of the group, in --iface order.
+  hal::SocketCanIface ifaces[hal::canopen::kMaxBuses];
+  hal::CanIface* bus_ptrs[hal::canopen::kMaxBuses] = {};
+  int buses = 0;
+  std::string rest = opt.ifaces;
+  while (!rest.empty() && buses < hal::canopen::kMaxBuses) {
+    const auto comma = rest.find(',');
+    const std::string name = rest.substr(0, comma);
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    if (!ifaces[buses].open(name.c_str())) {
+      std::fprintf(stderr, "firmware: %s\n", ifaces[buses].error_text());
+      return 1;
+    }
+    bus_ptrs[buses] = &ifaces[buses];
+    ++buses;
+  }
+
+  sim::Robot robot{};
+  sim::parse_robot(opt.robot.c_str(), robot);
+  const sim::RobotJointMap map = sim::robot_joint_map(robot, opt.node_base, opt.split);
+  if (sim::robot_bus_count(map) > buses) usage("--split puts joints on a second bus: give two --iface names");
+
+  sim::PaperScenarioOptions o;
+  o.duration = opt.duration;
+  o.settle_time = opt.settle;
+  o.realtime = opt.realtime;
+  const auto& table = err == sim::PaperModelError::inertia_5pct || err == sim::PaperModelError::params_5pct
+                          ? generated::paper_arm_alternating_5pct
+                          : generated::paper_arm;
+  const sim::NominalInertia nominal{table_matrix<double, 3>(table.nominal_inertia_inverse)};
+
+  hal::canopen::MasterConfig mc;
+  mc.drives = map.joints;
+  for (int i = 0; i < map.joints; ++i) mc.channel[static_cast<std::size_t>(i)] = map.channel[static_cast<std::size_t>(i)];
+  mc.buses = buses;
+  mc.period = static_cast<hal::TimeNs>(std::llround(o.period * 1e9));
+  mc.lean_tpdo1 = !opt.full_tpdo;
+  if (!opt.realtime) {
+    // Lock-step: the drives' watchdogs on the firmware (RPDO deadline, heartbeat
+    // consumer) and the firmware's on them run on wall time, but a cycle takes
+    // as long as the slower side needs. In a TCG guest the first call of each
+    // code path pages the binary in over 9p (measured: up to ~90 ms), so the
+    // timers get a second instead of the real-time 100-250 ms.
+    mc.rpdo_timeout_ms = 1000;
+    mc.drive_consumer_ms = 1500;
+    mc.heartbeat_timeout = 1500 * hal::kNsPerMs;
+    mc.sdo_timeout = 1000 * hal::kNsPerMs;
+  }
+  hal::canopen::CanOpenMaster master(bus_ptrs, mc);
+  for (int b = 0; b < buses; ++b)
+    std::printf("bus %d (%s): worst-case load %.1f %% of %.0f kbit/s at %.0f Hz\n", b, ifaces[b].ifname(),
+                100.0 * master.bus_utilisation(b), mc.bitrate / 1e3, 1.0 / o.period);
+  if (master.error() != hal::canopen::MasterError::none) {
+    std::fprintf(stderr, "firmware: configuration refused: %s\n", master.error_text());
+    return 1;
+  }
+
+  sim::BusCaseOptions bo;
+  // Lock-step: a drive answers when its emulator gets to it; in a TCG guest a
+  // SYNC round trip takes ms. Real-time pacing keeps the deadline inside the period.
+  bo.collect_timeout = static_cast<hal::TimeNs>(
+      (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? 0.5 : 1000.0)) * 1e6);
+  bo.enable_timeout = opt.realtime ? 2 * hal::kNsPerS : 20 * hal::kNsPerS;  // loop clock: virtual in lock-step
+  bo.stop = &g_stop;
+  bo.report = opt.realtime ? stdout : nullptr;
+  const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
+
+  // Shut down: the drives were quick-stopped by the loop; back to pre-operational.
+  master.request(hal::DriveRequest::disable);
+  master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
+
+  std::printf("bring-up %s%s%s; run ended in %s (stop reason %s) after %llu running cycles, %llu ticks\n",
+              master.error() == hal::canopen::MasterError::none ? "ok" : "FAILED: ",
+              master.error() == hal::canopen::MasterError::none ? "" : master.error_text(), "",
+              hal::to_string(r.loop.final_mode), hal::to_string(r.loop.stop_reason),
+              static_cast<unsigned long long>(r.running_cycles), static_cast<unsigned long long>(r.loop.loop.ticks_run));
+  std::printf("OSFTDE over CAN, model error %s: max EE deviation %.3f mm, max orientation error %.3f deg\n",
+              sim::to_string(err), r.paper.max_ee_deviation_m * 1e3, r.paper.max_orientation_error_deg);
+  const auto& bs = master.stats();
+  std::printf("master: collects %u, timeouts %u, malformed %u, unexpected %u, tx failures %u, EMCY %u, "
+              "heartbeat timeouts %u\n",
+              bs.reads, bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
+              bs.heartbeat_timeouts);
+  for (int b = 0; b < buses; ++b) print_can_stats(stdout, ifaces[b].ifname(), ifaces[b].stats(), ifaces[b].state());
+
+  fs::create_directories(opt.out);
+  const std::string csv = (fs::path(opt.out) / ("hil_osftde_" + std::string(sim::to_string(err)) + ".csv")).string();
+  bool ok = sim::write_case_csv(csv, r.paper);
+  const bool completed = r.running_cycles == static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1;
+
+  int rc = completed && !r.paper.faulted && !r.paper.safe_stop ? 0 : 3;
+  double max_dq = 0.0;
+  if (opt.compare) {
+    const sim::BusCaseResult ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true);
+    if (ref.paper.rows.size() != r.paper.rows.size()) {
+      std::printf("compare: %zu rows over CAN, %zu in-process\n", r.paper.rows.size(), ref.paper.rows.size());
+      rc = 4;
+    } else {
+      for (std::size_t k = 0; k < ref.paper.rows.size(); ++k)
+        for (std::size_t c = 1; c <= 9; ++c)  // q, qd, tau
+          max_dq = std::fmax(max_dq, std::fabs(ref.paper.rows[k][c] - r.paper.rows[k][c]));
+      std::printf("compare: over CAN vs in-process through the same joint map: max |difference| of q, qd, tau over "
+                  "%zu cycles = %.3g (tolerance %.3g); in-process max EE deviation %.3f mm\n",
+                  ref.paper.rows.size(), max_dq, opt.tolerance, ref.paper.max_ee_deviation_m * 1e3);
+      if (!(max_dq <= opt.tolerance)) rc = 4;
+    }
+  }
+  if (std::FILE* f = std::fopen((fs::path(opt.out) / "hil_summary.json").string().c_str(), "w")) {
+    std::fprintf(f,
+                 "{\n  \"robot\": \"%s\", \"ifaces\": \"%s\", \"controller\": \"osftde\", \"model_error\": \"%s\",\n"
+                 "  \"pacing\": \"%s\", \"running_cycles\": %llu, \"final_mode\": \"%s\", \"stop_reason\": \"%s\",\n"
+                 "  \"max_ee_deviation_m\": %.9g, \"max_orientation_error_deg\": %.9g,\n"
+                 "  \"master\": {\"collects\": %u, \"timeouts\": %u, \"malformed\": %u, \"unexpected\": %u, "
+                 "\"tx_failures\": %u, \"emcy\": %u, \"heartbeat_timeouts\": %u},\n"
+                 "  \"compared_with_inprocess\": %s, \"max_abs_difference\": %.9g\n}\n",
+                 opt.robot.c_str(), opt.ifaces.c_str(), sim::to_string(err), opt.realtime ? "realtime" : "lock-step",
+                 static_cast<unsigned long long>(r.running_cycles), hal::to_string(r.loop.final_mode),
+                 hal::to_string(r.loop.stop_reason), r.paper.max_ee_deviation_m, r.paper.max_orientation_error_deg,
+                 bs.reads, bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
+                 bs.heartbeat_timeouts, opt.compare ? "true" : "false", max_dq);
+    std::fclose(f);
+  } else {
+    ok = false;
+  }
+  if (!ok) rc = rc ? rc : 5;
+  if (g_stop.load()) std::printf("stopped by signal: drives quick-stopped and set pre-operational\n");
+  std::printf("firmware: exit %d\n", rc);
+  return rc;
+}

@@ -1,0 +1,229 @@
+// The firmware's CANopen master against the drive emulator over the in-memory
+// bus: two independent implementations of CiA 301/402 meeting at the frames,
+// virtual time, no threads, no kernel. The HIL checks (tests/hil) run the
+// same pair over vcan with the real SocketCAN driver.
+#include <cmath>
+#include <cstring>
+
+#include "osftde/hal/canopen/master.hpp"
+#include "osftde/sim/drive_emulator.hpp"
+#include "osftde/sim/paper_scenario.hpp"
+#include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/robot_joint_maps.hpp"
+#include "osftde/sim/virtual_can.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm.hpp"
+#include "alloc_counter.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace osftde;
+using hal::kNsPerMs;
+
+namespace {
+
+// The paper arm's drives on one virtual bus, the master on another endpoint.
+struct Rig {
+  sim::VirtualCanBus can;
+  sim::VirtualCanBus::Endpoint* fw = can.open();
+  sim::VirtualCanBus::Endpoint* emu = can.open();
+  sim::PlanarPlant<double, 3> plant{plant_config()};
+  sim::PlantAdapter<sim::PlanarPlant<double, 3>> adapter{plant};
+  sim::RobotJointMap map = sim::robot_joint_map(sim::Robot::paper_3dof);
+  sim::DriveEmulator emulator;
+  hal::canopen::MasterConfig mc = master_config(map);
+
+  static sim::PlanarPlant<double, 3>::Config plant_config() {
+    sim::PlanarPlant<double, 3>::Config c;
+    c.model = paper_3dof_arm<double>();
+    c.period = 1e-3;
+    c.substeps = 10;
+    return c;
+  }
+  static hal::canopen::MasterConfig master_config(const sim::RobotJointMap& m) {
+    hal::canopen::MasterConfig c;
+    c.drives = m.joints;
+    for (int i = 0; i < m.joints; ++i) c.channel[static_cast<std::size_t>(i)] = m.channel[static_cast<std::size_t>(i)];
+    c.lean_tpdo1 = true;  // three drives at 1 kHz on 1 Mbit/s: see BusLoad tests
+    return c;
+  }
+
+  Rig() {
+    plant.reset(sim::PaperScenarioOptions{}.initial_posture);
+    hal::CanIface* buses[1] = {emu};
+    CHECK_TRUE(emulator.setup(adapter, map.channel.data(), map.joints, buses, 1));
+    // Whenever the firmware waits on an empty queue, the drives run until its deadline.
+    fw->set_idle_hook([](void* self, hal::TimeNs deadline) { static_cast<Rig*>(self)->emulator.service(deadline); },
+                      this);
+    fw->set_advance_on_timeout(true);
+    emulator.power_on();
+  }
+
+  // Bring-up to done, polling as the loop would (once per tick).
+  hal::BringUp bring_up(hal::canopen::CanOpenMaster& m, int max_ticks = 5000) {
+    hal::BringUp b = hal::BringUp::in_progress;
+    for (int t = 0; t < max_ticks && b == hal::BringUp::in_progress; ++t) {
+      m.poll(can.now());
+      b = m.bring_up(can.now());
+      can.advance(kNsPerMs / 4);
+    }
+    return b;
+  }
+};
+
+sim::NominalInertia paper_nominal() {
+  return {table_matrix<double, 3>(generated::paper_arm.nominal_inertia_inverse)};
+}
+
+}  // namespace
+
+TEST_GROUP(MasterWithEmulator){};
+
+TEST(MasterWithEmulator, BringUpConfiguresEveryDriveBySdoAndStartsIt) {
+  Rig rig;
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  const hal::BringUp b = rig.bring_up(master);
+  STRCMP_EQUAL("", master.error_text());
+  CHECK(b == hal::BringUp::done);
+  rig.emulator.service(rig.can.now());  // the drives take the NMT start
+  for (int i = 0; i < 3; ++i) {
+    const sim::EmulatedDrive& d = rig.emulator.drive(i);
+    CHECK(d.nmt_state() == hal::canopen::NmtState::operational);
+    std::uint32_t v = 0;
+    CHECK(d.read_object(0x6060, 0, v));
+    CHECK_EQUAL(10u, v);                       // cyclic synchronous torque
+    CHECK(d.read_object(0x1A00, 0, v));
+    CHECK_EQUAL(2u, v);                        // lean TPDO1: statusword + position
+    CHECK(d.read_object(0x1600, 2, v));
+    CHECK_EQUAL(0x60710010u, v);               // RPDO1 entry 2: target torque, 16 bits
+    CHECK(d.read_object(0x1400, 1, v));
+    CHECK_EQUAL(0x201u + static_cast<unsigned>(i), v);  // valid (bit 31 clear) again
+    CHECK(d.read_object(0x6072, 0, v));
+    CHECK_EQUAL(rig.map.channel[static_cast<std::size_t>(i)].max_torque_per_mille, v);
+    CHECK(d.read_object(0x1016, 1, v));
+    CHECK_EQUAL(0x7Fu << 16 | 250u, v);        // consumer of the firmware's heartbeat
+  }
+}
+
+TEST(MasterWithEmulator, BringUpRefusesADriveWhoseRatedTorqueDiffersFromTheJointMap) {
+  Rig rig;
+  rig.mc.channel[1].rated_torque = 0.03;  // the drive says 0.02 N m
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::failed);
+  CHECK(master.error() == hal::canopen::MasterError::mismatch);
+  STRCMP_CONTAINS("drive 1 (bus 0, node 2): 0x6076:00 is 0x", master.error_text());
+  STRCMP_CONTAINS("the joint map needs 0x0000001E", master.error_text());  // 30 mN m
+}
+
+TEST(MasterWithEmulator, BringUpFailsClearlyWhenADriveIsMissing) {
+  Rig rig;
+  rig.mc.drives = 4;  // a fourth drive, node 4, that nobody emulates
+  rig.mc.channel[3] = rig.mc.channel[2];
+  rig.mc.channel[3].node = 4;
+  rig.mc.period = 2 * kNsPerMs;  // four drives do not fit 1 ms on 1 Mbit/s
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::failed);
+  CHECK(master.error() == hal::canopen::MasterError::no_boot_up);
+  STRCMP_CONTAINS("drive 3 (bus 0, node 4): no boot-up message", master.error_text());
+}
+
+TEST(MasterWithEmulator, PaperScenarioOverTheBusEqualsTheInProcessRunThroughTheJointMap) {
+  Rig rig;
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = 0.6;
+  sim::BusCaseOptions b;
+  b.collect_timeout = 5 * kNsPerMs;
+  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  const sim::BusCaseResult ref =
+      sim::run_paper_osftde_joint_mapped(rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  CHECK(master.error() == hal::canopen::MasterError::none);
+  CHECK(can.loop.stop_reason == hal::SafeStopReason::requested);  // the run's end, not a fault
+  CHECK(can.loop.final_mode == hal::ControlMode::stopped);
+  CHECK_EQUAL(801u, can.running_cycles);
+  CHECK_EQUAL(ref.paper.rows.size(), can.paper.rows.size());
+  double max_diff = 0.0;
+  for (std::size_t k = 0; k < ref.paper.rows.size() && k < can.paper.rows.size(); ++k)
+    for (std::size_t c = 0; c <= 9; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.paper.rows[k][c] - can.paper.rows[k][c]));
+  DOUBLES_EQUAL(0.0, max_diff, 0.0);  // the same discrete-time system, number for number
+  CHECK(can.paper.max_ee_deviation_m < 1e-3);
+  CHECK(can.paper.max_ee_deviation_m > 0.0);
+  // The arm moved: the orientation swing ran.
+  CHECK(std::fabs(can.paper.rows.back()[14] - can.paper.rows.front()[14]) > 1e-3);
+  // Every drive was quick-stopped and holds on its brake.
+  for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).brake_engaged());
+}
+
+TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
+  Rig rig;
+  sim::FaultSpec f;
+  f.joint = 1;
+  f.kind = sim::FaultSpec::Kind::fault;
+  f.value = 0x2310;
+  f.start_cycle = 300;
+  CHECK(rig.emulator.schedule_fault(f));
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = 0.6;
+  sim::BusCaseOptions b;
+  b.collect_timeout = 5 * kNsPerMs;
+  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  CHECK(can.loop.stop_reason == hal::SafeStopReason::drive_fault);
+  CHECK(can.loop.final_mode == hal::ControlMode::stopped);
+  CHECK(can.running_cycles < 801u);
+  CHECK_EQUAL(0x2310, master.drive(1).last_emcy);
+  CHECK(master.stats().emergencies >= 1u);
+  CHECK(rig.emulator.drive(1).state() == hal::cia402::State::fault);
+  for (int i : {0, 2}) CHECK(rig.emulator.drive(i).brake_engaged());
+}
+
+TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSamples) {
+  Rig rig;
+  sim::FaultSpec f;
+  f.joint = 2;
+  f.kind = sim::FaultSpec::Kind::silence;
+  f.start_cycle = 200;
+  CHECK(rig.emulator.schedule_fault(f));
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = 0.6;
+  sim::BusCaseOptions b;
+  b.collect_timeout = 2 * kNsPerMs;
+  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  STRCMP_EQUAL("missed_samples", hal::to_string(can.loop.stop_reason));
+  // The silent drive cannot report standstill: after the stop timeout, torque off and fault.
+  CHECK(can.loop.final_mode == hal::ControlMode::fault);
+  CHECK(master.stats().timeouts >= 4u);
+  CHECK(can.running_cycles < 801u);
+}
+
+TEST(MasterWithEmulator, TheCyclicExchangeDoesNotAllocate) {
+  Rig rig;
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  hal::canopen::CanOpenBus<double, 3> bus(master);
+  bus.request(hal::DriveRequest::enable);
+  hal::JointSample<double, 3> s;
+  const Vec<double, 3> tau(1.0, 0.5, 0.1);
+  osftde::test::CountAllocations count;
+  for (int k = 0; k < 200; ++k) {
+    const hal::TimeNs t = rig.can.now();
+    bus.sync(t);
+    bus.collect(s, t + 2 * kNsPerMs);
+    bus.write(tau);
+    if (k % 10 == 0) bus.poll(t);
+    rig.can.advance(kNsPerMs);
+  }
+  CHECK_EQUAL(0u, count.count());
+  CHECK(bus.drives().all_enabled);
+  CHECK(s.valid);
+}
