@@ -162,3 +162,34 @@ TEST(ControlTask, WholeLoopDoesNotAllocate) {
   CHECK(!rig.task.stopped());
   CHECK_EQUAL(200u, rig.bus.stats().reads);
 }
+
+TEST(ControlTask, ModeMachineIsTracedAndImmediateOverTheInProcessBus) {
+  Rig rig;
+  CHECK(rig.task.mode() == hal::ControlMode::bringing_up);
+  rig.cycle(0);  // bring-up and enabling are immediate: the first tick controls
+  CHECK(rig.task.mode() == hal::ControlMode::running);
+  CHECK_EQUAL(1u, rig.bus.stats().reads);  // one sample, taken by the running cycle
+  CHECK_EQUAL(2u, rig.trace.count(hal::TraceEvent::mode_change));  // -> enabling, -> running
+  CHECK(!rig.cycle(kNsPerMs).isZero(0.0));  // holding against gravity (the TDE term from the 2nd step on)
+  rig.task.request_stop(kNsPerMs);
+  CHECK(rig.cycle(2 * kNsPerMs).isZero(0.0));
+  CHECK(rig.task.mode() == hal::ControlMode::stopped);  // the in-process drives stop at once
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::requested);
+  CHECK(rig.bus.pending_torque().isZero(0.0));
+  CHECK_EQUAL(4u, rig.trace.count(hal::TraceEvent::mode_change));  // -> stopping, -> stopped
+  rig.task.reset();
+  rig.cycle(3 * kNsPerMs);
+  CHECK(rig.task.mode() == hal::ControlMode::running);
+  CHECK(!rig.cycle(4 * kNsPerMs).isZero(0.0));
+}
+
+TEST(ControlTask, EveryStopReasonHasAReactionInTheOneTable) {
+  // kFaultReactions lists each reason once; a reason missing from it would fall back to disable.
+  for (int r = 1; r <= static_cast<int>(hal::SafeStopReason::requested); ++r) {
+    int found = 0;
+    for (const auto& f : hal::kFaultReactions) found += f.reason == static_cast<hal::SafeStopReason>(r);
+    CHECK_EQUAL(1, found);
+  }
+  CHECK(hal::reaction_to(hal::SafeStopReason::missed_samples) == hal::DriveRequest::quick_stop);
+  CHECK(hal::reaction_to(hal::SafeStopReason::bring_up_failed) == hal::DriveRequest::disable);
+}
