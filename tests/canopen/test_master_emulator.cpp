@@ -227,3 +227,50 @@ TEST(MasterWithEmulator, TheCyclicExchangeDoesNotAllocate) {
   CHECK(bus.drives().all_enabled);
   CHECK(s.valid);
 }
+
+TEST(MasterWithEmulator, TwoBusesBehindOneMasterGiveTheSameRunAsOne) {
+  // Joint 1 on bus 0, joints 2-3 on bus 1 (a bus group): SYNC on both, the
+  // emulator's cycle waits for both, the result is the one-bus run's.
+  sim::VirtualClock clock;
+  sim::VirtualCanBus can0(clock), can1(clock);
+  auto* fw0 = can0.open();
+  auto* fw1 = can1.open();
+  auto* emu0 = can0.open();
+  auto* emu1 = can1.open();
+  sim::PlanarPlant<double, 3> plant{Rig::plant_config()};
+  plant.reset(sim::PaperScenarioOptions{}.initial_posture);
+  sim::PlantAdapter<sim::PlanarPlant<double, 3>> adapter{plant};
+  const sim::RobotJointMap map = sim::robot_joint_map(sim::Robot::paper_3dof, 1, /*split=*/1);
+  CHECK_EQUAL(2, sim::robot_bus_count(map));
+  sim::DriveEmulator emulator;
+  hal::CanIface* emu_buses[2] = {emu0, emu1};
+  CHECK_TRUE(emulator.setup(adapter, map.channel.data(), map.joints, emu_buses, 2));
+  for (auto* fw : {fw0, fw1}) {
+    fw->set_idle_hook([](void* e, hal::TimeNs d) { static_cast<sim::DriveEmulator*>(e)->service(d); }, &emulator);
+    fw->set_advance_on_timeout(true);
+  }
+  emulator.power_on();
+  hal::canopen::MasterConfig mc = Rig::master_config(map);
+  mc.buses = 2;
+  mc.lean_tpdo1 = false;  // two drives per bus fit the full TPDO1 at 1 kHz
+  hal::CanIface* fw_buses[2] = {fw0, fw1};
+  hal::canopen::CanOpenMaster master(fw_buses, mc);
+  CHECK(master.error() == hal::canopen::MasterError::none);
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = 0.3;
+  sim::BusCaseOptions b;
+  b.collect_timeout = 5 * kNsPerMs;
+  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  const sim::BusCaseResult ref =
+      sim::run_paper_osftde_joint_mapped(map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  STRCMP_EQUAL("", master.error_text());
+  CHECK_EQUAL(501u, can.running_cycles);
+  CHECK_EQUAL(ref.paper.rows.size(), can.paper.rows.size());
+  double max_diff = 0.0;
+  for (std::size_t k = 0; k < ref.paper.rows.size() && k < can.paper.rows.size(); ++k)
+    for (std::size_t c = 0; c <= 9; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.paper.rows[k][c] - can.paper.rows[k][c]));
+  DOUBLES_EQUAL(0.0, max_diff, 0.0);
+  CHECK_EQUAL(0u, emulator.counters().incomplete_cycles);
+  CHECK(master.drive(2).torque_actual != 0);  // the full TPDO1 carries torque actual
+}
