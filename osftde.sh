@@ -12,6 +12,8 @@ PKGS_PLOT=(python3-matplotlib)
 # Debian's kernel (which has CAN as modules) over the host's root file system;
 # can-utils for candump captures, python3-can for the independent CANopen client.
 PKGS_HIL=(qemu-system-x86 linux-image-amd64 busybox-static kmod iproute2 can-utils python3-can)
+# The decoders' libFuzzer targets (clang; the fuzzer runtime is in libclang-rt).
+PKGS_FUZZ=(clang libclang-rt-14-dev)
 
 ensure_packages() {
   local missing=()
@@ -44,7 +46,7 @@ case "${1:-}" in
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     ;;
   test)
-    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}"
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_FUZZ[@]}"
     cmake --preset host-debug >/dev/null
     cmake --build --preset host-debug -j "$jobs"
     ctest --preset host-debug -j "$jobs"

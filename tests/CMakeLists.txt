@@ -84,6 +84,7 @@ set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS uni
   PASS_REGULAR_EXPRESSION "malformed.urdf: malformed XML at line 5, column 3")
 add_subdirectory(emulator)
 add_subdirectory(hil)
+add_subdirectory(fuzz)
 
 # The CANopen protocol (hal/): codecs, CiA 402, PDOs, joint map, bus load, the
 # master's configuration checks, and the SocketCAN driver's error-frame

@@ -7,6 +7,7 @@ namespace osftde::hal::canopen {
 CanFrame pack_pdo(const PdoMapping& m, std::uint32_t cob_id, const std::uint32_t* values) {
   CanFrame f;
   f.id = cob_id;
+  if (!m.valid()) return f;  // an invalid mapping packs nothing (DLC 0)
   f.dlc = static_cast<std::uint8_t>(m.bytes());
   int offset = 0;
   for (int i = 0; i < m.count; ++i) {

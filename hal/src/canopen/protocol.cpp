@@ -164,10 +164,11 @@ bool decode_sdo(const CanFrame& f, bool from_server, SdoMessage& out, std::uint8
   const bool expedited = (cmd & 0x02) != 0, size_indicated = (cmd & 0x01) != 0;
   const std::uint8_t size = size_indicated ? static_cast<std::uint8_t>(4 - ((cmd >> 2) & 0x03)) : 0;
   if (cs == kAbort) {
+    if ((cmd & 0x1F) != 0) return false;  // reserved bits set
     m.kind = SdoKind::abort;
     m.value = get_le(f, 4, 4);
   } else if (!from_server && cs == kCcsDownload) {
-    if (!expedited) return false;  // segmented download: not supported
+    if (!expedited || (cmd & 0x10) != 0) return false;  // segmented download: not supported; bit 4 reserved
     m.kind = SdoKind::download_request;
     m.size = size;
     m.value = mask_bytes(get_le(f, 4, 4), size);

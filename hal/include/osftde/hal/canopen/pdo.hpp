@@ -23,7 +23,7 @@ struct PdoMapping {
   // Whole bytes only: every object mapped here is 8, 16 or 32 bits.
   constexpr int bits() const {
     int b = 0;
-    for (int i = 0; i < count; ++i) b += entry_bits(entries[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < count && i < 8; ++i) b += entry_bits(entries[static_cast<std::size_t>(i)]);
     return b;
   }
   constexpr int bytes() const { return (bits() + 7) / 8; }
