@@ -186,9 +186,12 @@ int main(int argc, char** argv) {
 
   sim::BusCaseOptions bo;
   // Lock-step: a drive answers when its emulator gets to it; in a TCG guest a
-  // SYNC round trip takes ms. Real-time pacing keeps the deadline inside the period.
+  // SYNC round trip takes ms (the emulator's first live cycle 50-80 ms). 250 ms
+  // keeps 3 missed samples (750 ms) inside the drives' 1 s RPDO deadline, so
+  // the firmware's own missed-sample tolerance acts first. Real-time pacing
+  // keeps the deadline inside the period.
   bo.collect_timeout = static_cast<hal::TimeNs>(
-      (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? 0.5 : 1000.0)) * 1e6);
+      (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? 0.5 : 250.0)) * 1e6);
   bo.enable_timeout = opt.realtime ? 2 * hal::kNsPerS : 20 * hal::kNsPerS;  // loop clock: virtual in lock-step
   bo.stop = &g_stop;
   bo.report = opt.realtime ? stdout : nullptr;

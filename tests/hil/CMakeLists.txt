@@ -100,3 +100,35 @@ osftde_add_hil_check(NAME paper_over_can
                      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paper_over_can.sh
                              $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
                      IFACES vcan0 TIMEOUT 300)
+
+# Faults injected by the drive emulator, each with its defined reaction
+# (kFaultReactions in hal/include/osftde/hal/control_task.hpp; the drives'
+# 0x6007 / 0x605A), asserted from hil_summary.json, the emulator's exit
+# summary and the candump capture (drive_faults.py). Debian's python3, stdlib.
+set(OSFTDE_HIL_PYTHON /usr/bin/python3 -B)
+foreach(case drive_fault drop bad_dlc unknown_cob silence bus_off)
+  # silence and bus_off run the 2000-cycle stop timeout at 15 ms a cycle (35-45 s in the guest).
+  if(case MATCHES "^(silence|bus_off)$")
+    set(t 150)
+  else()
+    set(t 90)
+  endif()
+  osftde_add_hil_check(NAME fault_${case}
+                       COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/drive_faults.py ${case}
+                               $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                       IFACES vcan0 TIMEOUT ${t})
+endforeach()
+# The firmware ended by SIGINT / SIGTERM (clean quick stop, pre-operational)
+# and by SIGKILL (the drives' own RPDO deadline and heartbeat consumer, timed).
+foreach(mode int term kill)
+  osftde_add_hil_check(NAME firmware_sig${mode}
+                       COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/firmware_signals.py ${mode}
+                               $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                       IFACES vcan0 TIMEOUT 90)
+endforeach()
+# An independent CANopen client (Debian's python3-can, none of our code)
+# against the emulator: SDO, aborts, NMT, the CiA 402 enable sequence.
+osftde_add_hil_check(NAME python_can_client
+                     COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_can_check.py
+                             $<TARGET_FILE:drive_emulator>
+                     IFACES vcan0 TIMEOUT 90)

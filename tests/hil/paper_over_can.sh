@@ -3,7 +3,10 @@
 # the drive emulator (lock-step), compared number for number with the same
 # case run in-process through the same joint map (firmware --compare-inprocess
 # exits non-zero on any difference beyond --tolerance). The traffic is kept as
-# a candump -l capture next to the results.
+# a candump -L capture next to the results: written to /dev/shm while the run
+# lasts, with an 8 MiB receive buffer and drop monitoring (-d: a DROPCOUNT
+# line in the log if candump lost frames; writing over 9p in the guest lost
+# about a fifth of them).
 #   paper_over_can.sh DRIVE_EMULATOR FIRMWARE [firmware options...]
 # Interfaces from OSFTDE_VCAN (first one used; "vcan0,vcan1" with --split).
 set -uo pipefail
@@ -14,14 +17,19 @@ name=${OSFTDE_HIL_NAME:-paper_over_can}
 out=$PWD/results/$name
 rm -rf "$out" && mkdir -p "$out"
 
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; }
+pids=() dumps=()
+cap=$(mktemp -d /dev/shm/osftde-hil-XXXXXX 2>/dev/null) || cap=$out
+cleanup() {
+  for p in "${pids[@]}" "${dumps[@]}"; do kill "$p" 2>/dev/null; done
+  wait 2>/dev/null
+  [ "$cap" = "$out" ] || rm -rf "$cap"
+}
 trap cleanup EXIT
 
 if command -v candump >/dev/null; then
   for i in ${ifaces//,/ }; do
-    (cd "$out" && exec candump -L "$i" > "candump-$i.log") &
-    pids+=($!)
+    candump -L -d -r 8388608 "$i" > "$cap/candump-$i.log" &
+    dumps+=($!)
   done
 fi
 emu_args=(--iface "$ifaces" --robot paper_3dof --quiet)
@@ -36,7 +44,10 @@ kill -INT "$emu" 2>/dev/null
 wait "$emu" 2>/dev/null
 echo "--- drive emulator ---"
 cat "$out/emulator.log"
+for p in "${dumps[@]}"; do kill -INT "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+dumps=()
+[ "$cap" = "$out" ] || mv "$cap"/candump-*.log "$out"/ 2>/dev/null
 for f in "$out"/candump-*.log; do
-  [ -f "$f" ] && echo "capture: $f ($(wc -l <"$f") frames)"
+  [ -f "$f" ] && echo "capture: $f ($(grep -c '#' "$f") frames$(grep -q DROPCOUNT "$f" && echo ", candump lost some: $(grep DROPCOUNT "$f" | tail -n 1)"))"
 done
 exit $rc
