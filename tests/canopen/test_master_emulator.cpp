@@ -74,6 +74,16 @@ sim::NominalInertia paper_nominal() {
   return {table_matrix<double, 3>(generated::paper_arm.nominal_inertia_inverse)};
 }
 
+// A short paper case (0.2 s hold, then `duration` of swing) over the master.
+sim::BusCaseResult run_short_case(hal::canopen::CanOpenMaster& master, double duration, hal::TimeNs collect_timeout) {
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = duration;
+  sim::BusCaseOptions b;
+  b.collect_timeout = collect_timeout;
+  return sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+}
+
 }  // namespace
 
 TEST_GROUP(MasterWithEmulator){};
@@ -168,12 +178,7 @@ TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
   CHECK(rig.emulator.schedule_fault(f));
   hal::CanIface* buses[1] = {rig.fw};
   hal::canopen::CanOpenMaster master(buses, rig.mc);
-  sim::PaperScenarioOptions o;
-  o.settle_time = 0.2;
-  o.duration = 0.6;
-  sim::BusCaseOptions b;
-  b.collect_timeout = 5 * kNsPerMs;
-  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  const sim::BusCaseResult can = run_short_case(master, 0.6, 5 * kNsPerMs);
   CHECK(can.loop.stop_reason == hal::SafeStopReason::drive_fault);
   CHECK(can.loop.final_mode == hal::ControlMode::stopped);
   CHECK(can.running_cycles < 801u);
@@ -192,12 +197,7 @@ TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSa
   CHECK(rig.emulator.schedule_fault(f));
   hal::CanIface* buses[1] = {rig.fw};
   hal::canopen::CanOpenMaster master(buses, rig.mc);
-  sim::PaperScenarioOptions o;
-  o.settle_time = 0.2;
-  o.duration = 0.6;
-  sim::BusCaseOptions b;
-  b.collect_timeout = 2 * kNsPerMs;
-  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  const sim::BusCaseResult can = run_short_case(master, 0.6, 2 * kNsPerMs);
   STRCMP_EQUAL("missed_samples", hal::to_string(can.loop.stop_reason));
   // The silent drive cannot report standstill: after the stop timeout, torque off and fault.
   CHECK(can.loop.final_mode == hal::ControlMode::fault);
