@@ -235,6 +235,7 @@ BusCaseResult run_osftde_on_bus(Bus& bus, PaperModelError err, const PaperScenar
   typename hal::ControlTask<Bus, Osftde>::Config tc;
   tc.collect_timeout = b.collect_timeout;
   tc.enable_timeout = b.enable_timeout;
+  tc.stop_timeout = b.stop_timeout;
   hal::RingTrace<256> trace;
   ScenarioClock clock(o.realtime);
   // Room for bring-up, enabling and the stop on top of the scenario's own ticks.

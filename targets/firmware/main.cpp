@@ -48,7 +48,7 @@ struct Options {
   double duration = 4.0, settle = 1.0;
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
-  double collect_timeout_ms = -1.0, tolerance = 0.0;
+  double collect_timeout_ms = -1.0, stop_timeout_ms = 2000.0, tolerance = 0.0;
 };
 
 [[noreturn]] void usage(const char* why) {
@@ -56,7 +56,7 @@ struct Options {
                "firmware: %s\nusage: firmware --iface vcan0[,vcan1] [--robot paper_3dof] [--split K] [--node-base 1]\n"
                "  [--scenario paper] [--controller osftde] [--model-error none|inertia_5pct|params_5pct|payload_5pct]\n"
                "  [--duration S] [--settle S] [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
-               "  [--compare-inprocess [--tolerance T]]\n",
+               "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T]]\n",
                why);
   std::exit(2);
 }
@@ -82,6 +82,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--full-tpdo") o.full_tpdo = true;
     else if (a == "--collect-timeout-ms") o.collect_timeout_ms = std::atof(next().c_str());
+    else if (a == "--stop-timeout-ms") o.stop_timeout_ms = std::atof(next().c_str());
     else if (a == "--compare-inprocess") o.compare = true;
     else if (a == "--tolerance") o.tolerance = std::atof(next().c_str());
     else usage(("unknown option " + a).c_str());
@@ -193,6 +194,10 @@ int main(int argc, char** argv) {
   bo.collect_timeout = static_cast<hal::TimeNs>(
       (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? 0.5 : 250.0)) * 1e6);
   bo.enable_timeout = opt.realtime ? 2 * hal::kNsPerS : 20 * hal::kNsPerS;  // loop clock: virtual in lock-step
+  // The quick stop's own limit on the loop's clock (virtual in lock-step: one
+  // period per cycle); past it the drives are disabled (kFaultReactions).
+  if (!(opt.stop_timeout_ms > 0.0)) usage("--stop-timeout-ms must be > 0");
+  bo.stop_timeout = static_cast<hal::TimeNs>(opt.stop_timeout_ms * 1e6);
   bo.stop = &g_stop;
   bo.report = opt.realtime ? stdout : nullptr;
   const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);

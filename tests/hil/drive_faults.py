@@ -38,7 +38,7 @@ MAX_MISSED = 3  # ControlTask::Config::max_missed_samples: the stop comes with t
 SCENARIO = ["--duration", "0.5", "--settle", "0.2"]
 RUNNING_CYCLES = 701
 WARMUP_SYNCS = 20
-DEAD_AT, DEAD_COLLECT_MS = WARMUP_SYNCS + 20, 15  # see dead_drive()
+DEAD_AT, DEAD_COLLECT_MS, DEAD_STOP_MS = WARMUP_SYNCS + 20, 15, 400  # see dead_drive()
 NODES = (1, 2, 3)
 
 
@@ -148,11 +148,13 @@ def case_drive_fault(c, emulator, firmware):
 def dead_drive(c, case, kind, emulator, firmware):
     """A drive that stops answering for good, from cycle DEAD_AT + 1 on.
 
-    The stop can then only end by the stop timeout (2 s on the loop's clock: 2000 lock-step cycles), and
-    every one of those cycles waits the whole collect timeout for the dead drive: with the default
-    1000 ms that is 33 minutes. So these runs use --collect-timeout-ms DEAD_COLLECT_MS (15 ms: about
-    35 s for the 2000 cycles). A slow guest then misses samples of live drives now and then, and a
-    late TPDO leaves the master's view of a drive a cycle behind, which stretches the enable sequence
+    The stop can then only end by the stop timeout (on the loop's clock: one lock-step cycle per ms),
+    and every one of those cycles waits the whole collect timeout for the dead drive: with the
+    defaults (2 s, 250 ms) that is 8 minutes. So these runs use --collect-timeout-ms DEAD_COLLECT_MS
+    (15 ms) and --stop-timeout-ms DEAD_STOP_MS (400 ms: 400 cycles, about 6 s here; the live drives'
+    quick-stop ramps take 10-20 cycles, and the drives' own RPDO (1 s) and heartbeat (1.5 s)
+    deadlines, on the guest's wall clock, still pass within it). A slow guest then misses samples of
+    live drives now and then, and a late TPDO leaves the master's view of a drive a cycle behind, which stretches the enable sequence
     (one controlword step per cycle in which the view is current). The emulator's first cycles with
     live drives are the slowest (50-80 ms): the check runs them itself first (hil_can.warm_emulator,
     WARMUP_SYNCS cycles). The drive dies 20 cycles into the firmware's run: after it has reported
@@ -161,7 +163,8 @@ def dead_drive(c, case, kind, emulator, firmware):
     unlikely before it. Four missed samples in a row stop the run; the dead drive never reports
     standstill, so the stop ends by its timeout."""
     fw, emu, tl = run(case, emulator, firmware, ["3:%s@%d" % (kind, DEAD_AT)],
-                      ["--collect-timeout-ms", str(DEAD_COLLECT_MS)], timeout=100, warmup=True)
+                      ["--collect-timeout-ms", str(DEAD_COLLECT_MS), "--stop-timeout-ms", str(DEAD_STOP_MS)],
+                      timeout=100, warmup=True)
     c.equal("drives after the check's %d warm-up cycles (by SDO)" % WARMUP_SYNCS, fw.warmed,
             {n: "switch_on_disabled" for n in NODES})
     view = common(c, fw, emu, tl, "missed_samples", "fault", 3, DEAD_COLLECT_MS, first_sync=WARMUP_SYNCS + 1)
@@ -195,7 +198,8 @@ def dead_drive(c, case, kind, emulator, firmware):
     m = re.search(r"after (\d+) running cycles, (\d+) ticks", fw.text)
     c.note("the firmware sent %d SYNCs after the quick stop, each cycle waiting %d ms for drive 3; run %.1f s; "
            "loop ticks %s" % (tl.syncs - qs[1], DEAD_COLLECT_MS, fw.t_end - fw.t_start, m.group(2) if m else "?"))
-    c.within("SYNCs from the quick stop to the end (stop timeout: 2000 cycles)", tl.syncs - qs[1], 2000, 2010)
+    c.within("SYNCs from the quick stop to the end (stop timeout: %d cycles)" % DEAD_STOP_MS, tl.syncs - qs[1],
+             DEAD_STOP_MS, DEAD_STOP_MS + 10)
     c.equal("master heartbeat timeouts (drive 3's heartbeat lost)", fw.master("heartbeat_timeouts"), 1)
     return fw, emu, tl, qs
 

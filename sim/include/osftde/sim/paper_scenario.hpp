@@ -93,6 +93,7 @@ PaperCaseResult run_paper_case(PaperController c, PaperModelError e, const Paper
 struct BusCaseOptions {
   hal::TimeNs collect_timeout = 500 * hal::kNsPerUs;  // on the bus's clock, after the SYNC
   hal::TimeNs enable_timeout = 2 * hal::kNsPerS;
+  hal::TimeNs stop_timeout = 2 * hal::kNsPerS;  // stopping -> fault when the drives do not report standstill
   const std::atomic<bool>* stop = nullptr;
   std::FILE* report = nullptr;  // the loop's timing report (realtime runs)
 };
