@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The two README commands.
 #   ./osftde.sh main   install what is missing, build host-release, run both papers' scenarios, plot
-#   ./osftde.sh test   install what is missing, build host-debug (ASan/UBSan, Eigen malloc guard), run all tests
+#   ./osftde.sh test   install what is missing, build host-debug (clang, ASan/UBSan, Eigen malloc guard), run all tests
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -12,8 +12,10 @@ PKGS_PLOT=(python3-matplotlib)
 # Debian's kernel (which has CAN as modules) over the host's root file system;
 # can-utils for candump captures, python3-can for the independent CANopen client.
 PKGS_HIL=(qemu-system-x86 linux-image-amd64 busybox-static kmod iproute2 can-utils python3-can)
-# The decoders' libFuzzer targets (clang; the fuzzer runtime is in libclang-rt).
-PKGS_FUZZ=(clang libclang-rt-14-dev)
+# The test build's compiler (clang: its front end builds the Eigen-heavy tests
+# in less than half GCC's time, see README "Tests") and the decoders'
+# libFuzzer targets (the fuzzer runtime is in libclang-rt).
+PKGS_CLANG=(clang libclang-rt-14-dev)
 
 ensure_packages() {
   local missing=()
@@ -46,7 +48,7 @@ case "${1:-}" in
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     ;;
   test)
-    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_FUZZ[@]}"
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}"
     cmake --preset host-debug >/dev/null
     cmake --build --preset host-debug -j "$jobs"
     ctest --preset host-debug -j "$jobs"

@@ -9,6 +9,12 @@ pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
 add_library(osftde_test_support OBJECT support/main.cpp support/alloc_counter.cpp)
 target_link_libraries(osftde_test_support PUBLIC PkgConfig::CPPUTEST osftde::core)
 target_include_directories(osftde_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+if(OSFTDE_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # Under clang, CppUTest's leak detector (its operator new macros) and ASan's
+  # operator new collide; CppUTest says so and asks for this. Leaks are still
+  # caught: ASan's LeakSanitizer checks every test binary at exit.
+  target_compile_definitions(osftde_test_support PUBLIC CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
+endif()
 # Count every malloc-family call made from code linked into the test binaries
 # (ours, Eigen's inline code, CppUTest's operator new).
 target_link_options(osftde_test_support PUBLIC

@@ -31,7 +31,7 @@ class GaussController : public ControllerBase<Model, Tasks...> {
   using typename Base::Gains;
   using typename Base::References;
   using typename Base::Scalar;
-  using Base::N;
+  static constexpr int N = Base::N;  // not a using-declaration: clang then rejects the out-of-line step()
   static constexpr int K = (Tasks::dim + ...);  // rows of the stacked task
   using Context = typename model_traits<Model>::Context;
 

@@ -30,7 +30,7 @@ class OsfController : public ControllerBase<Model, Tasks...> {
   using typename Base::Gains;
   using typename Base::References;
   using typename Base::Scalar;
-  using Base::N;
+  static constexpr int N = Base::N;  // not a using-declaration: clang then rejects the out-of-line step()
   using Stack = TaskStack<Model, Tasks...>;
 
   struct Config {
