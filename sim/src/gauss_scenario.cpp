@@ -7,7 +7,9 @@
 #include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/models/panda.hpp"
+#include "osftde/hal/canopen/master.hpp"
 #include "osftde/sim/in_process_loop.hpp"
+#include "osftde/sim/joint_map_bus.hpp"
 #include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/planar_plant.hpp"
 
@@ -59,35 +61,29 @@ void quintic_ramp(double s, double& r, double& r_integral, double& r_dot) {
   r_dot = 30.0 * s2 * (1.0 - 2.0 * s + s2);
 }
 
-template <typename Controller>
-void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
-                      const FigureEight& eight, double end_time, double score_from,
-                      const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
-  SpatialPlant<double, 7>::Config pc;
-  pc.model = models.plant;
-  pc.period = o.period;
-  pc.substeps = o.substeps;
-  SpatialPlant<double, 7> plant(pc);
-  plant.reset(o.rest_posture);
+// The figure eight's references and its measurements, for the in-process runs
+// (measured on the plant's true state) and the runs over a bus (on the
+// measured joint state): one copy of the path and of Table I's metrics.
+struct FigureEightProbe {
+  FigureEightProbe(const FigureEight& e, const GaussCaseModels& m, const GaussScenarioOptions& opts, double score,
+                   const Mat<double, 7, 7>* nominal)
+      : eight(e), models(m), o(opts), score_from(score), nominal_inertia(nominal) {}
 
-  const long steps = static_cast<long>(std::llround(end_time / o.period));
-  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  Refs refs;
-  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
+  const Refs& references(double t) {
     auto& r = std::get<0>(refs);
-    eight.sample(static_cast<double>(stamp) * 1e-9, r.position, r.velocity, r.acceleration);
+    eight.sample(t, r.position, r.velocity, r.acceleration);
     return refs;
-  };
-  SpatialKinematics<double, 7> kin;
-  double sum_squared = 0.0;
-  long scored = 0;
-  auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) {
-    if (is_fault(task.last_status())) res.faulted = true;
-    if (task.last_status() == StepStatus::torque_saturated) ++res.saturated_steps;
-    const double t = plant.time();
+  }
+
+  // One cycle at scenario time t: the tool error (scored from score_from on)
+  // and the CSV row.
+  void record(double t, const Vec<double, 7>& q, const Vec<double, 7>& qd, const Vec<double, 7>& tau, StepStatus status,
+              bool keep_rows, GaussCaseResult& res) {
+    if (is_fault(status)) res.faulted = true;
+    if (status == StepStatus::torque_saturated) ++res.saturated_steps;
     Vec<double, 3> xd, xdd_unused, xddd_unused;
     eight.sample(t, xd, xdd_unused, xddd_unused);
-    forward_kinematics(models.plant, plant.q(), kin);
+    forward_kinematics(models.plant, q, kin);
     const Vec<double, 3> x = kin.tool_position;
     const double err = (x - xd).norm();
     if (t >= score_from - 0.5 * o.period) {
@@ -103,21 +99,115 @@ void run_through_loop(Controller& controller, const GaussCaseModels& models, con
       std::vector<double> row;
       row.reserve(29);
       row.push_back(t);
-      for (int i = 0; i < 7; ++i) row.push_back(plant.q()(i));
-      for (int i = 0; i < 7; ++i) row.push_back(plant.qd()(i));
+      for (int i = 0; i < 7; ++i) row.push_back(q(i));
+      for (int i = 0; i < 7; ++i) row.push_back(qd(i));
       for (int i = 0; i < 7; ++i) row.push_back(tau(i));
       for (int i = 0; i < 3; ++i) row.push_back(x(i));
       for (int i = 0; i < 3; ++i) row.push_back(xd(i));
       row.push_back(err);
       res.rows.push_back(std::move(row));
     }
+  }
+
+  void finish(GaussCaseResult& res) const {
+    res.rms_error_m = scored > 0 ? std::sqrt(sum_squared / static_cast<double>(scored)) : 0.0;
+    if (!std::isfinite(res.rms_error_m)) res.rms_error_m = INFINITY;
+  }
+
+  const FigureEight& eight;
+  const GaussCaseModels& models;
+  const GaussScenarioOptions& o;
+  double score_from;
+  const Mat<double, 7, 7>* nominal_inertia;
+  Refs refs;
+  SpatialKinematics<double, 7> kin;
+  double sum_squared = 0.0;
+  long scored = 0;
+};
+
+// The true robot at the rest posture.
+SpatialPlant<double, 7> make_plant(const GaussCaseModels& models, const GaussScenarioOptions& o) {
+  SpatialPlant<double, 7>::Config pc;
+  pc.model = models.plant;
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  SpatialPlant<double, 7> plant(pc);
+  plant.reset(o.rest_posture);
+  return plant;
+}
+
+// The path through the tool position at the rest posture.
+FigureEight make_figure_eight(const GaussCaseModels& models, const GaussScenarioOptions& o, double cycle_time) {
+  SpatialKinematics<double, 7> kin;
+  forward_kinematics(models.plant, o.rest_posture, kin);
+  FigureEight eight;
+  eight.centre = kin.tool_position;
+  eight.height = o.height;
+  eight.width = o.width;
+  eight.omega = 2.0 * kPi / cycle_time;
+  eight.settle = o.settle_time;
+  eight.ramp = o.ramp_time;
+  return eight;
+}
+
+Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o, const GaussNominalInertia& nominal) {
+  Osftde::Config c;
+  c.kinematics = models.controller;
+  c.nominal_inertia_inverse = nominal.nominal_inertia_inverse;
+  c.period = o.period;
+  std::get<0>(c.gains) = task_gains(o);
+  c.torque_limit = o.torque_limit;
+  c.posture = posture(o);
+  return Osftde(c);
+}
+
+template <typename Controller>
+void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
+                      const FigureEight& eight, double end_time, double score_from,
+                      const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
+  SpatialPlant<double, 7> plant = make_plant(models, o);
+
+  const long steps = static_cast<long>(std::llround(end_time / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  FigureEightProbe probe(eight, models, o, score_from, nominal_inertia);
+  auto references_at = [&](hal::TimeNs stamp) -> const Refs& { return probe.references(static_cast<double>(stamp) * 1e-9); };
+  auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) {
+    probe.record(plant.time(), plant.q(), plant.qd(), tau, task.last_status(), keep_rows, res);
   };
   ScenarioClock clock(/*realtime=*/false);
   const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, kGaussSchedule,
                                                       static_cast<std::uint64_t>(steps) + 1, references_at, after_cycle);
-  res.rms_error_m = scored > 0 ? std::sqrt(sum_squared / static_cast<double>(scored)) : 0.0;
-  if (!std::isfinite(res.rms_error_m)) res.rms_error_m = INFINITY;
+  probe.finish(res);
   res.safe_stop = stats.safe_stop;
+}
+
+// The OSFTDE case over any bus, measured from the samples (see the header).
+template <typename Bus>
+FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cycle_time, double end_time,
+                                       const GaussScenarioOptions& o, const GaussNominalInertia& nominal,
+                                       bool keep_rows, bool realtime, const BusCaseOptions& b) {
+  FigureEightBusResult out;
+  GaussCaseResult& res = out.eight;
+  res.controller = GaussScenarioController::osftde;
+  res.model_error = err;
+  res.cycle_time = cycle_time;
+  const GaussCaseModels models = gauss_case_models(err, o.relative_error);
+  const FigureEight eight = make_figure_eight(models, o, cycle_time);
+  const double score_from = o.settle_time + o.ramp_time;
+  if (!(end_time > 0.0)) end_time = score_from + o.scored_cycles * cycle_time;
+  Osftde controller = make_osftde(models, o, nominal);
+  FigureEightProbe probe(eight, models, o, score_from, &nominal.nominal_inertia);
+
+  const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(end_time / o.period));
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
+  auto references = [&](double t) -> const Refs& { return probe.references(t); };
+  auto record = [&](double t, const Vec<double, 7>& q, const Vec<double, 7>& qd, const Vec<double, 7>& tau,
+                    StepStatus status) { probe.record(t, q, qd, tau, status, keep_rows, res); };
+  const hal::StaticSchedule<3> schedule = scenario_schedule(static_cast<hal::TimeNs>(std::llround(o.period * 1e9)));
+  out.loop = run_case_on_bus(bus, controller, schedule, steps, realtime, b, references, record, out.running_cycles);
+  probe.finish(res);
+  res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
+  return out;
 }
 }  // namespace
 
@@ -216,26 +306,11 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   res.controller = which;
   res.model_error = err;
   res.cycle_time = cycle_time;
-  SpatialKinematics<double, 7> kin;
-  forward_kinematics(models.plant, o.rest_posture, kin);
-  FigureEight eight;
-  eight.centre = kin.tool_position;
-  eight.height = o.height;
-  eight.width = o.width;
-  eight.omega = 2.0 * kPi / cycle_time;
-  eight.settle = o.settle_time;
-  eight.ramp = o.ramp_time;
+  const FigureEight eight = make_figure_eight(models, o, cycle_time);
   const double score_from = o.settle_time + o.ramp_time;
   const double end_time = score_from + o.scored_cycles * cycle_time;
   if (which == GaussScenarioController::osftde) {
-    Osftde::Config c;
-    c.kinematics = models.controller;
-    c.nominal_inertia_inverse = nominal.nominal_inertia_inverse;
-    c.period = o.period;
-    std::get<0>(c.gains) = task_gains(o);
-    c.torque_limit = o.torque_limit;
-    c.posture = posture(o);
-    Osftde controller(c);
+    Osftde controller = make_osftde(models, o, nominal);
     run_through_loop(controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows, res);
   } else {
     Gauss::Config c;
@@ -339,6 +414,25 @@ bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r) {
     std::fprintf(f, "\n");
   }
   return std::fclose(f) == 0;
+}
+
+FigureEightBusResult run_figure_eight_osftde_over_can(hal::canopen::CanOpenMaster& master, GaussModelError e,
+                                                      double cycle_time, double end_time, const GaussScenarioOptions& o,
+                                                      const GaussNominalInertia& nominal, bool keep_rows, bool realtime,
+                                                      const BusCaseOptions& b) {
+  hal::canopen::CanOpenBus<double, 7> bus(master);
+  return run_osftde_on_bus(bus, e, cycle_time, end_time, o, nominal, keep_rows, realtime, b);
+}
+
+FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::JointChannel* map, GaussModelError e,
+                                                          double cycle_time, double end_time,
+                                                          const GaussScenarioOptions& o,
+                                                          const GaussNominalInertia& nominal, bool keep_rows) {
+  const GaussCaseModels models = gauss_case_models(e, o.relative_error);
+  SpatialPlant<double, 7> plant = make_plant(models, o);
+  InProcessBus<double, 7, SpatialPlant<double, 7>> inner(plant);
+  JointMapBus<InProcessBus<double, 7, SpatialPlant<double, 7>>> bus(inner, map);
+  return run_osftde_on_bus(bus, e, cycle_time, end_time, o, nominal, keep_rows, /*realtime=*/false, BusCaseOptions{});
 }
 
 }  // namespace osftde::sim

@@ -214,34 +214,14 @@ BusCaseResult run_osftde_on_bus(Bus& bus, PaperModelError err, const PaperScenar
   PaperProbe probe(o, models, nominal);
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  bool started = false;
-  hal::TimeNs t0 = 0;
-  auto scenario_time = [&](hal::TimeNs stamp) { return static_cast<double>(stamp - t0) * 1e-9; };
-  auto references_at = [&](hal::TimeNs stamp) -> const Refs& {
-    if (!started) {  // the first sample in running mode is the scenario's t = 0
-      started = true;
-      t0 = stamp;
-    }
-    return probe.references(scenario_time(stamp));
+  auto references = [&](double t) -> const Refs& { return probe.references(t); };
+  auto record = [&](double t, const Vec<double, 3>& q, const Vec<double, 3>& qd, const Vec<double, 3>& tau,
+                    StepStatus status) {
+    if (is_fault(status)) res.faulted = true;
+    probe.record(t, q, qd, tau, keep_rows, res);
   };
-  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
-    if (task.mode() != hal::ControlMode::running && out.running_cycles == 0) return true;  // bringing up, enabling
-    if (is_fault(task.last_status())) res.faulted = true;
-    const auto& s = task.last_sample();
-    probe.record(scenario_time(s.stamp), s.joints.q, s.joints.qd, tau, keep_rows, res);
-    ++out.running_cycles;
-    return task.mode() == hal::ControlMode::running && out.running_cycles < steps + 1;
-  };
-  typename hal::ControlTask<Bus, Osftde>::Config tc;
-  tc.collect_timeout = b.collect_timeout;
-  tc.enable_timeout = b.enable_timeout;
-  tc.stop_timeout = b.stop_timeout;
-  hal::RingTrace<256> trace;
-  ScenarioClock clock(o.realtime);
-  // Room for bring-up, enabling and the stop on top of the scenario's own ticks.
-  const std::uint64_t max_ticks = steps + 1 + 600'000;
-  out.loop = hal::run_control_loop(clock, bus, controller, kPaperSchedule, tc, max_ticks, references_at, after_cycle,
-                                   trace, b.report, b.stop);
+  out.loop = run_case_on_bus(bus, controller, kPaperSchedule, steps, o.realtime, b, references, record,
+                             out.running_cycles);
   res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
   res.loop = out.loop.loop;
   res.wakeup_latency = out.loop.wakeup_latency;

@@ -1,11 +1,23 @@
-// Host HIL firmware: the OSFTDE controller of the paper's 3-DOF experiment
-// driving CiA 402 drives over SocketCAN (CANopen, cyclic synchronous torque),
-// through the same static loop and control task as the in-process runs.
+// Host HIL firmware: OSFTDE driving CiA 402 drives over SocketCAN (CANopen,
+// cyclic synchronous torque), through the same static loop and control task
+// as the in-process runs. Two scenarios: the OSFTDE paper's 3-DOF experiment
+// (--robot paper_3dof --scenario paper) and the Gauss paper's figure eight on
+// the Panda (--robot panda --scenario figure_eight; seven drives, with two
+// --iface names joints 1-4 on the first bus and 5-7 on the second).
 //
-//   firmware --iface vcan0[,vcan1] [--robot paper_3dof] [--split K] [--node-base 1]
-//            [--scenario paper] [--controller osftde] [--model-error none|inertia_5pct|params_5pct|payload_5pct]
-//            [--duration S] [--settle S] [--out DIR] [--realtime] [--full-tpdo]
-//            [--collect-timeout-ms MS] [--compare-inprocess [--tolerance T]]
+//   firmware --iface vcan0[,vcan1] [--robot paper_3dof|panda] [--split K] [--node-base 1]
+//            [--scenario paper|figure_eight] [--controller osftde] [--model-error E]
+//            [--period S] [--duration S] [--settle S] [--cycle-time S] [--end-time S] [--grid-points P]
+//            [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS] [--stop-timeout-ms MS]
+//            [--compare-inprocess [--tolerance T]]
+//
+// paper: E = none|inertia_5pct|params_5pct|payload_5pct, --duration and
+// --settle of the swing, period 1 ms. figure_eight: E = none|alternating_10pct,
+// --cycle-time 8 or 4 s per figure eight, --end-time ends the run early (0:
+// settle + ramp + two scored cycles), --grid-points the A_bar search's
+// postures per joint (default 3, as host_sim), period 2 ms by default: the Panda's four
+// drives on the first bus need 1275 bits per cycle (lean TPDO1), more than a
+// 1 Mbit/s bus carries in 1 ms, and the master refuses that (README, bus load).
 //
 // Brings the drives up (NMT, SDO configuration, PDO mapping, CiA 402 enable),
 // runs the scenario, quick-stops the drives, puts them back to
@@ -17,8 +29,9 @@
 // through the same joint map and exits non-zero when a measured position
 // differs by more than --tolerance (default 0: the two must be identical).
 //
-// Writes DIR/hil_<controller>_<model error>.csv (the paper scenario's
-// columns, measured) and DIR/hil_summary.json.
+// Writes DIR/hil_<controller>_<model error>.csv (the scenario's columns,
+// measured; figure_eight: hil_<robot>_figure_eight_<controller>_<error>.csv)
+// and DIR/hil_summary.json.
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -31,6 +44,7 @@
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/hal/linux/realtime.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
+#include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde/sim/paper_scenario.hpp"
 #include "osftde/sim/robot_joint_maps.hpp"
@@ -45,7 +59,8 @@ struct Options {
   std::string ifaces = "vcan0";
   std::string robot = "paper_3dof", scenario = "paper", controller = "osftde", model_error = "none";
   int split = -1, node_base = 1;
-  double duration = 4.0, settle = 1.0;
+  double duration = 4.0, settle = 1.0, period = -1.0, cycle_time = 4.0, end_time = 0.0;
+  int grid_points = 3;  // figure_eight: A_bar search, postures per joint (3: host_sim's Table I)
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
   double collect_timeout_ms = -1.0, stop_timeout_ms = 2000.0, tolerance = 0.0;
@@ -53,9 +68,11 @@ struct Options {
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
-               "firmware: %s\nusage: firmware --iface vcan0[,vcan1] [--robot paper_3dof] [--split K] [--node-base 1]\n"
-               "  [--scenario paper] [--controller osftde] [--model-error none|inertia_5pct|params_5pct|payload_5pct]\n"
-               "  [--duration S] [--settle S] [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
+               "firmware: %s\nusage: firmware --iface vcan0[,vcan1] [--robot paper_3dof|panda] [--split K] [--node-base 1]\n"
+               "  [--scenario paper|figure_eight] [--controller osftde] [--model-error E] [--period S]\n"
+               "  paper: [--duration S] [--settle S], E = none|inertia_5pct|params_5pct|payload_5pct\n"
+               "  figure_eight: [--cycle-time S] [--end-time S] [--grid-points P], E = none|alternating_10pct\n"
+               "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
                "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T]]\n",
                why);
   std::exit(2);
@@ -78,6 +95,10 @@ Options parse(int argc, char** argv) {
     else if (a == "--node-base") o.node_base = std::atoi(next().c_str());
     else if (a == "--duration") o.duration = std::atof(next().c_str());
     else if (a == "--settle") o.settle = std::atof(next().c_str());
+    else if (a == "--period") o.period = std::atof(next().c_str());
+    else if (a == "--cycle-time") o.cycle_time = std::atof(next().c_str());
+    else if (a == "--end-time") o.end_time = std::atof(next().c_str());
+    else if (a == "--grid-points") o.grid_points = std::atoi(next().c_str());
     else if (a == "--out") o.out = next();
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--full-tpdo") o.full_tpdo = true;
@@ -87,10 +108,26 @@ Options parse(int argc, char** argv) {
     else if (a == "--tolerance") o.tolerance = std::atof(next().c_str());
     else usage(("unknown option " + a).c_str());
   }
-  if (o.robot != "paper_3dof") usage("only --robot paper_3dof has a HIL scenario yet (the Panda's drives: see README)");
-  if (o.scenario != "paper") usage("only --scenario paper");
+  if (o.robot != "paper_3dof" && o.robot != "panda") usage("unknown --robot");
+  if (o.robot == "panda" && o.scenario == "paper") o.scenario = "figure_eight";
+  if ((o.robot == "paper_3dof") != (o.scenario == "paper"))
+    usage("--scenario paper runs on --robot paper_3dof, figure_eight on --robot panda");
   if (o.controller != "osftde") usage("only --controller osftde over CAN");
+  if (o.period < 0) o.period = o.robot == "panda" ? 2e-3 : 1e-3;
+  if (!(o.period >= 1e-4 && o.period <= 1e-2)) usage("--period must be within 0.1..10 ms");
+  if (!(o.cycle_time > 0.0) || !(o.end_time >= 0.0)) usage("--cycle-time must be > 0, --end-time >= 0");
+  if (o.grid_points < 1 || o.grid_points > 5) usage("--grid-points must be 1..5");
   return o;
+}
+
+bool parse_gauss_error(const std::string& s, osftde::sim::GaussModelError& e) {
+  using osftde::sim::GaussModelError;
+  for (GaussModelError c : {GaussModelError::none, GaussModelError::alternating_10pct})
+    if (s == osftde::sim::to_string(c)) {
+      e = c;
+      return true;
+    }
+  return false;
 }
 
 bool parse_error(const std::string& s, osftde::sim::PaperModelError& e) {
@@ -115,14 +152,120 @@ void print_can_stats(std::FILE* f, const char* name, const osftde::hal::CanStats
                static_cast<unsigned long long>(s.bus_off));
 }
 
+// What a scenario run over the bus leaves for the report, whichever scenario.
+struct Outcome {
+  osftde::hal::ControlLoopStats loop{};
+  std::uint64_t running_cycles = 0, expected_cycles = 0;
+  bool faulted = false, safe_stop = false, csv_ok = false;
+  std::string metrics_text, metrics_json;  // "name value unit" lines; "\"key\": value" pairs
+  bool compared = false, same_rows = true;
+  double max_difference = 0.0;
+};
+
+// Largest |difference| of columns [first, last] over two runs' rows (q, qd, tau).
+template <typename Rows>
+bool compare_rows(const Rows& a, const Rows& b, std::size_t first, std::size_t last, double& max_diff) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    for (std::size_t c = first; c <= last; ++c) max_diff = std::fmax(max_diff, std::fabs(a[k][c] - b[k][c]));
+  return true;
+}
+
+std::string format(const char* fmt, double a, double b = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b);
+  return buf;
+}
+
+Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& master,
+                  const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo) {
+  using namespace osftde;
+  namespace fs = std::filesystem;
+  sim::PaperModelError err{};
+  if (!parse_error(opt.model_error, err)) usage("unknown --model-error for --scenario paper");
+  sim::PaperScenarioOptions o;
+  o.period = opt.period;
+  o.duration = opt.duration;
+  o.settle_time = opt.settle;
+  o.realtime = opt.realtime;
+  const auto& table = err == sim::PaperModelError::inertia_5pct || err == sim::PaperModelError::params_5pct
+                          ? generated::paper_arm_alternating_5pct
+                          : generated::paper_arm;
+  const sim::NominalInertia nominal{table_matrix<double, 3>(table.nominal_inertia_inverse)};
+  const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
+  Outcome out;
+  out.loop = r.loop;
+  out.running_cycles = r.running_cycles;
+  out.expected_cycles = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1;
+  out.faulted = r.paper.faulted;
+  out.safe_stop = r.paper.safe_stop;
+  out.metrics_text = format("OSFTDE over CAN, paper scenario: max EE deviation %.3f mm, max orientation error %.3f deg",
+                            r.paper.max_ee_deviation_m * 1e3, r.paper.max_orientation_error_deg);
+  out.metrics_json = format("\"max_ee_deviation_m\": %.9g, \"max_orientation_error_deg\": %.9g",
+                            r.paper.max_ee_deviation_m, r.paper.max_orientation_error_deg);
+  fs::create_directories(opt.out);
+  out.csv_ok = sim::write_case_csv(
+      (fs::path(opt.out) / ("hil_osftde_" + std::string(sim::to_string(err)) + ".csv")).string(), r.paper);
+  if (opt.compare) {
+    const sim::BusCaseResult ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true);
+    out.compared = true;
+    out.same_rows = compare_rows(ref.paper.rows, r.paper.rows, 1, 9, out.max_difference);
+    out.metrics_text += format("\nin-process through the same joint map: max EE deviation %.3f mm",
+                               ref.paper.max_ee_deviation_m * 1e3);
+  }
+  return out;
+}
+
+Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster& master,
+                         const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo) {
+  using namespace osftde;
+  namespace fs = std::filesystem;
+  sim::GaussModelError err{};
+  if (!parse_gauss_error(opt.model_error, err)) usage("unknown --model-error for --scenario figure_eight");
+  sim::GaussScenarioOptions o;
+  o.period = opt.period;
+  o.grid_points = opt.grid_points;
+  // A_bar for the controller's model: host_sim's grid search (P^7 postures),
+  // done here before bring-up (offline work, never in the control path). With
+  // P = 3 it takes ~19 s in the ASan build, ~1 s with P = 2.
+  const sim::GaussNominalInertia nominal =
+      sim::choose_gauss_nominal_inertia(sim::gauss_case_models(err, o.relative_error).controller, o);
+  std::printf("figure eight: %.1f s per cycle, period %.1f ms; A_bar = %.4f A(q_rest), worst energy norm %.4f%s\n",
+              opt.cycle_time, o.period * 1e3, nominal.scale, nominal.worst_energy_norm,
+              nominal.admissible ? "" : " (NOT admissible)");
+  const sim::FigureEightBusResult r =
+      sim::run_figure_eight_osftde_over_can(master, err, opt.cycle_time, opt.end_time, o, nominal, true, opt.realtime, bo);
+  Outcome out;
+  out.loop = r.loop;
+  out.running_cycles = r.running_cycles;
+  const double end_time = opt.end_time > 0.0 ? opt.end_time : o.settle_time + o.ramp_time + o.scored_cycles * opt.cycle_time;
+  out.expected_cycles = static_cast<std::uint64_t>(std::llround(end_time / o.period)) + 1;
+  out.faulted = r.eight.faulted;
+  out.safe_stop = r.eight.safe_stop;
+  out.metrics_text = format("OSFTDE over CAN, figure eight: RMS tool error %.3f mm, max %.3f mm (scored part)",
+                            r.eight.rms_error_m * 1e3, r.eight.max_error_m * 1e3);
+  out.metrics_json = format("\"rms_error_m\": %.9g, \"max_error_m\": %.9g", r.eight.rms_error_m, r.eight.max_error_m);
+  fs::create_directories(opt.out);
+  out.csv_ok = sim::write_gauss_case_csv(
+      (fs::path(opt.out) / ("hil_panda_figure_eight_osftde_" + std::string(sim::to_string(err)) + ".csv")).string(),
+      r.eight);
+  if (opt.compare) {
+    const sim::FigureEightBusResult ref = sim::run_figure_eight_osftde_joint_mapped(
+        map.channel.data(), err, opt.cycle_time, opt.end_time, o, nominal, true);
+    out.compared = true;
+    out.same_rows = compare_rows(ref.eight.rows, r.eight.rows, 1, 21, out.max_difference);
+    out.metrics_text += format("\nin-process through the same joint map: RMS tool error %.3f mm, max %.3f mm",
+                               ref.eight.rms_error_m * 1e3, ref.eight.max_error_m * 1e3);
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace osftde;
   namespace fs = std::filesystem;
   const Options opt = parse(argc, argv);
-  sim::PaperModelError err{};
-  if (!parse_error(opt.model_error, err)) usage("unknown --model-error");
 
   std::signal(SIGINT, [](int) { g_stop.store(true); });
   std::signal(SIGTERM, [](int) { g_stop.store(true); });
@@ -147,23 +290,16 @@ int main(int argc, char** argv) {
 
   sim::Robot robot{};
   sim::parse_robot(opt.robot.c_str(), robot);
-  const sim::RobotJointMap map = sim::robot_joint_map(robot, opt.node_base, opt.split);
+  // Two buses and no --split: half the joints, rounded up, on the first (as the drive emulator).
+  const int split = opt.split >= 0 ? opt.split : (buses > 1 ? (sim::robot_dof(robot) + 1) / 2 : -1);
+  const sim::RobotJointMap map = sim::robot_joint_map(robot, opt.node_base, split);
   if (sim::robot_bus_count(map) > buses) usage("--split puts joints on a second bus: give two --iface names");
-
-  sim::PaperScenarioOptions o;
-  o.duration = opt.duration;
-  o.settle_time = opt.settle;
-  o.realtime = opt.realtime;
-  const auto& table = err == sim::PaperModelError::inertia_5pct || err == sim::PaperModelError::params_5pct
-                          ? generated::paper_arm_alternating_5pct
-                          : generated::paper_arm;
-  const sim::NominalInertia nominal{table_matrix<double, 3>(table.nominal_inertia_inverse)};
 
   hal::canopen::MasterConfig mc;
   mc.drives = map.joints;
   for (int i = 0; i < map.joints; ++i) mc.channel[static_cast<std::size_t>(i)] = map.channel[static_cast<std::size_t>(i)];
   mc.buses = buses;
-  mc.period = static_cast<hal::TimeNs>(std::llround(o.period * 1e9));
+  mc.period = static_cast<hal::TimeNs>(std::llround(opt.period * 1e9));
   mc.lean_tpdo1 = !opt.full_tpdo;
   if (!opt.realtime) {
     // Lock-step: the drives' watchdogs on the firmware (RPDO deadline, heartbeat
@@ -179,7 +315,7 @@ int main(int argc, char** argv) {
   hal::canopen::CanOpenMaster master(bus_ptrs, mc);
   for (int b = 0; b < buses; ++b)
     std::printf("bus %d (%s): worst-case load %.1f %% of %.0f kbit/s at %.0f Hz\n", b, ifaces[b].ifname(),
-                100.0 * master.bus_utilisation(b), mc.bitrate / 1e3, 1.0 / o.period);
+                100.0 * master.bus_utilisation(b), mc.bitrate / 1e3, 1.0 / opt.period);
   if (master.error() != hal::canopen::MasterError::none) {
     std::fprintf(stderr, "firmware: configuration refused: %s\n", master.error_text());
     return 1;
@@ -190,9 +326,9 @@ int main(int argc, char** argv) {
   // SYNC round trip takes ms (the emulator's first live cycle 50-80 ms). 250 ms
   // keeps 3 missed samples (750 ms) inside the drives' 1 s RPDO deadline, so
   // the firmware's own missed-sample tolerance acts first. Real-time pacing
-  // keeps the deadline inside the period.
+  // keeps the deadline inside the period (half of it).
   bo.collect_timeout = static_cast<hal::TimeNs>(
-      (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? 0.5 : 250.0)) * 1e6);
+      (opt.collect_timeout_ms >= 0 ? opt.collect_timeout_ms : (opt.realtime ? opt.period * 1e3 / 2 : 250.0)) * 1e6);
   bo.enable_timeout = opt.realtime ? 2 * hal::kNsPerS : 20 * hal::kNsPerS;  // loop clock: virtual in lock-step
   // The quick stop's own limit on the loop's clock (virtual in lock-step: one
   // period per cycle); past it the drives are disabled (kFaultReactions).
@@ -200,19 +336,18 @@ int main(int argc, char** argv) {
   bo.stop_timeout = static_cast<hal::TimeNs>(opt.stop_timeout_ms * 1e6);
   bo.stop = &g_stop;
   bo.report = opt.realtime ? stdout : nullptr;
-  const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
+  const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo) : run_figure_eight(opt, master, map, bo);
 
   // Shut down: the drives were quick-stopped by the loop; back to pre-operational.
   master.request(hal::DriveRequest::disable);
   master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
 
-  std::printf("bring-up %s%s%s; run ended in %s (stop reason %s) after %llu running cycles, %llu ticks\n",
+  std::printf("bring-up %s%s; run ended in %s (stop reason %s) after %llu running cycles, %llu ticks\n",
               master.error() == hal::canopen::MasterError::none ? "ok" : "FAILED: ",
-              master.error() == hal::canopen::MasterError::none ? "" : master.error_text(), "",
+              master.error() == hal::canopen::MasterError::none ? "" : master.error_text(),
               hal::to_string(r.loop.final_mode), hal::to_string(r.loop.stop_reason),
               static_cast<unsigned long long>(r.running_cycles), static_cast<unsigned long long>(r.loop.loop.ticks_run));
-  std::printf("OSFTDE over CAN, model error %s: max EE deviation %.3f mm, max orientation error %.3f deg\n",
-              sim::to_string(err), r.paper.max_ee_deviation_m * 1e3, r.paper.max_orientation_error_deg);
+  std::printf("%s\n", r.metrics_text.c_str());
   const auto& bs = master.stats();
   std::printf("master: collects %u, timeouts %u, malformed %u, unexpected %u, tx failures %u, EMCY %u, "
               "heartbeat timeouts %u\n",
@@ -227,41 +362,35 @@ int main(int argc, char** argv) {
                 d.emcy_count ? hal::canopen::emcy_code_name(d.last_emcy) : "-", d.heartbeat_lost ? ", heartbeat lost" : "");
   }
 
-  fs::create_directories(opt.out);
-  const std::string csv = (fs::path(opt.out) / ("hil_osftde_" + std::string(sim::to_string(err)) + ".csv")).string();
-  bool ok = sim::write_case_csv(csv, r.paper);
-  const bool completed = r.running_cycles == static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1;
-
-  int rc = completed && !r.paper.faulted && !r.paper.safe_stop ? 0 : 3;
-  double max_dq = 0.0;
-  if (opt.compare) {
-    const sim::BusCaseResult ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true);
-    if (ref.paper.rows.size() != r.paper.rows.size()) {
-      std::printf("compare: %zu rows over CAN, %zu in-process\n", r.paper.rows.size(), ref.paper.rows.size());
+  const bool completed = r.running_cycles == r.expected_cycles;
+  int rc = completed && !r.faulted && !r.safe_stop ? 0 : 3;
+  if (r.compared) {
+    if (!r.same_rows) {
+      std::printf("compare: the run over CAN and the in-process run have different lengths\n");
       rc = 4;
     } else {
-      for (std::size_t k = 0; k < ref.paper.rows.size(); ++k)
-        for (std::size_t c = 1; c <= 9; ++c)  // q, qd, tau
-          max_dq = std::fmax(max_dq, std::fabs(ref.paper.rows[k][c] - r.paper.rows[k][c]));
       std::printf("compare: over CAN vs in-process through the same joint map: max |difference| of q, qd, tau over "
-                  "%zu cycles = %.3g (tolerance %.3g); in-process max EE deviation %.3f mm\n",
-                  ref.paper.rows.size(), max_dq, opt.tolerance, ref.paper.max_ee_deviation_m * 1e3);
-      if (!(max_dq <= opt.tolerance)) rc = 4;
+                  "%llu cycles = %.3g (tolerance %.3g)\n",
+                  static_cast<unsigned long long>(r.running_cycles), r.max_difference, opt.tolerance);
+      if (!(r.max_difference <= opt.tolerance)) rc = 4;
     }
   }
+  bool ok = r.csv_ok;
+  fs::create_directories(opt.out);
   if (std::FILE* f = std::fopen((fs::path(opt.out) / "hil_summary.json").string().c_str(), "w")) {
     std::fprintf(f,
-                 "{\n  \"robot\": \"%s\", \"ifaces\": \"%s\", \"controller\": \"osftde\", \"model_error\": \"%s\",\n"
+                 "{\n  \"robot\": \"%s\", \"scenario\": \"%s\", \"ifaces\": \"%s\", \"controller\": \"osftde\", "
+                 "\"model_error\": \"%s\", \"period_s\": %.9g,\n"
                  "  \"pacing\": \"%s\", \"running_cycles\": %llu, \"final_mode\": \"%s\", \"stop_reason\": \"%s\",\n"
-                 "  \"max_ee_deviation_m\": %.9g, \"max_orientation_error_deg\": %.9g,\n"
+                 "  %s,\n"
                  "  \"master\": {\"collects\": %u, \"timeouts\": %u, \"malformed\": %u, \"unexpected\": %u, "
                  "\"tx_failures\": %u, \"emcy\": %u, \"heartbeat_timeouts\": %u},\n"
                  "  \"compared_with_inprocess\": %s, \"max_abs_difference\": %.9g\n}\n",
-                 opt.robot.c_str(), opt.ifaces.c_str(), sim::to_string(err), opt.realtime ? "realtime" : "lock-step",
-                 static_cast<unsigned long long>(r.running_cycles), hal::to_string(r.loop.final_mode),
-                 hal::to_string(r.loop.stop_reason), r.paper.max_ee_deviation_m, r.paper.max_orientation_error_deg,
-                 bs.reads, bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
-                 bs.heartbeat_timeouts, opt.compare ? "true" : "false", max_dq);
+                 opt.robot.c_str(), opt.scenario.c_str(), opt.ifaces.c_str(), opt.model_error.c_str(), opt.period,
+                 opt.realtime ? "realtime" : "lock-step", static_cast<unsigned long long>(r.running_cycles),
+                 hal::to_string(r.loop.final_mode), hal::to_string(r.loop.stop_reason), r.metrics_json.c_str(), bs.reads,
+                 bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
+                 bs.heartbeat_timeouts, r.compared ? "true" : "false", r.max_difference);
     std::fclose(f);
   } else {
     ok = false;

@@ -6,9 +6,12 @@
 #include <cstring>
 
 #include "osftde/hal/canopen/master.hpp"
+#include "osftde/models/panda.hpp"
 #include "osftde/sim/drive_emulator.hpp"
+#include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_scenario.hpp"
 #include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/rigid_body_plant.hpp"
 #include "osftde/sim/robot_joint_maps.hpp"
 #include "osftde/sim/virtual_can.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
@@ -273,4 +276,76 @@ TEST(MasterWithEmulator, TwoBusesBehindOneMasterGiveTheSameRunAsOne) {
   DOUBLES_EQUAL(0.0, max_diff, 0.0);
   CHECK_EQUAL(0u, emulator.counters().incomplete_cycles);
   CHECK(master.drive(2).torque_actual != 0);  // the full TPDO1 carries torque actual
+}
+
+TEST(MasterWithEmulator, PandaFigureEightOnSevenDrivesOverTwoBusesEqualsTheInProcessRun) {
+  // The Panda's joints 1-4 on bus 0, 5-7 on bus 1: at 1 kHz the four drives of
+  // bus 0 do not fit 1 Mbit/s (1275 bits per cycle with the lean TPDO1), and
+  // the master refuses to start; at 500 Hz they fit, and the first 1.5 s of
+  // the figure eight (hold and ramp) over the buses is the in-process run
+  // through the same joint map, number for number.
+  const sim::RobotJointMap map = sim::robot_joint_map(sim::Robot::panda, 1, /*split=*/4);
+  CHECK_EQUAL(2, sim::robot_bus_count(map));
+  sim::VirtualClock clock;
+  sim::VirtualCanBus can0(clock), can1(clock);
+  auto* fw0 = can0.open();
+  auto* fw1 = can1.open();
+  auto* emu0 = can0.open();
+  auto* emu1 = can1.open();
+  hal::CanIface* fw_buses[2] = {fw0, fw1};
+  hal::canopen::MasterConfig mc = Rig::master_config(map);
+  mc.buses = 2;
+  {
+    hal::canopen::CanOpenMaster at_1khz(fw_buses, mc);
+    CHECK(at_1khz.error() == hal::canopen::MasterError::bus_overload);
+    CHECK(at_1khz.bus_utilisation(0) > 1.2);   // 1275 / 1000
+    CHECK(at_1khz.bus_utilisation(1) < 1.0);   // three drives fit
+  }
+  sim::GaussScenarioOptions o;
+  o.period = 2e-3;
+  o.grid_points = 2;  // A_bar from 2^7 postures (3^7: 19 s of this test under ASan)
+  mc.period = 2 * kNsPerMs;
+  sim::SpatialPlant<double, 7>::Config pc;
+  pc.model = models::panda<double>();
+  pc.period = o.period;
+  pc.substeps = o.substeps;
+  sim::SpatialPlant<double, 7> plant(pc);
+  plant.reset(o.rest_posture);
+  sim::PlantAdapter<sim::SpatialPlant<double, 7>> adapter{plant};
+  sim::DriveEmulator emulator;
+  hal::CanIface* emu_buses[2] = {emu0, emu1};
+  CHECK_TRUE(emulator.setup(adapter, map.channel.data(), map.joints, emu_buses, 2));
+  for (auto* fw : {fw0, fw1}) {
+    fw->set_idle_hook([](void* e, hal::TimeNs d) { static_cast<sim::DriveEmulator*>(e)->service(d); }, &emulator);
+    fw->set_advance_on_timeout(true);
+  }
+  emulator.power_on();
+  hal::canopen::CanOpenMaster master(fw_buses, mc);
+  STRCMP_EQUAL("", master.error_text());
+  CHECK(master.bus_utilisation(0) < 0.7);  // 1275 of 2000 bits
+
+  const sim::GaussNominalInertia nominal =
+      sim::choose_gauss_nominal_inertia(sim::gauss_case_models(sim::GaussModelError::none, o.relative_error).controller, o);
+  CHECK_TRUE(nominal.admissible);
+  sim::BusCaseOptions b;
+  b.collect_timeout = 5 * kNsPerMs;
+  const double cycle_time = 4.0, end_time = 1.5;
+  const sim::FigureEightBusResult can = sim::run_figure_eight_osftde_over_can(
+      master, sim::GaussModelError::none, cycle_time, end_time, o, nominal, true, false, b);
+  const sim::FigureEightBusResult ref = sim::run_figure_eight_osftde_joint_mapped(
+      map.channel.data(), sim::GaussModelError::none, cycle_time, end_time, o, nominal, true);
+  STRCMP_EQUAL("", master.error_text());
+  CHECK_EQUAL(751u, can.running_cycles);
+  CHECK_FALSE(can.eight.faulted);
+  CHECK_EQUAL(ref.eight.rows.size(), can.eight.rows.size());
+  double max_diff = 0.0;
+  for (std::size_t k = 0; k < ref.eight.rows.size() && k < can.eight.rows.size(); ++k)
+    for (std::size_t c = 0; c <= 21; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.eight.rows[k][c] - can.eight.rows[k][c]));
+  DOUBLES_EQUAL(0.0, max_diff, 0.0);
+  CHECK_EQUAL(0u, emulator.counters().incomplete_cycles);
+  // The tool moved along the path (not a run that stood still) and tracked it.
+  const auto& last = can.eight.rows.back();
+  CHECK(std::hypot(last[23] - can.eight.rows.front()[23], last[24] - can.eight.rows.front()[24]) > 5e-3);
+  CHECK(last[28] < 2e-3);
+  for (int d = 0; d < 7; ++d) CHECK(master.drive(d).state == hal::cia402::State::switch_on_disabled);
 }

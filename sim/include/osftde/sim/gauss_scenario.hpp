@@ -20,8 +20,14 @@
 #include <vector>
 
 #include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/sim/bus_case.hpp"
 #include "osftde/spatial_chain.hpp"
 #include "osftde/types.hpp"
+
+namespace osftde::hal::canopen {
+class CanOpenMaster;
+struct JointChannel;
+}  // namespace osftde::hal::canopen
 
 namespace osftde::sim {
 
@@ -107,5 +113,29 @@ void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows);
 bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
                              const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal);
 bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r);
+
+// The OSFTDE row of the figure eight over a bus the caller does not simulate:
+// the firmware's CANopen bus (HIL, the Panda's seven drives on one or more
+// buses), or the in-process bus seen through the joint map
+// (sim/joint_map_bus.hpp), which is what the HIL run must equal. As
+// paper_scenario.hpp's over-bus case: no plant on this side, the metrics come
+// from the measured (encoder-quantized) joint state, scenario time starts at
+// the first sample in running mode, and after the last sample the drives are
+// quick-stopped. end_time > 0 ends the run early (a part of the path); 0 runs
+// settle + ramp + the scored cycles. The control period is o.period (the
+// loop's tick and OSFTDE's L).
+struct FigureEightBusResult {
+  GaussCaseResult eight;
+  hal::ControlLoopStats loop{};
+  std::uint64_t running_cycles = 0;
+};
+FigureEightBusResult run_figure_eight_osftde_over_can(hal::canopen::CanOpenMaster& master, GaussModelError e,
+                                                      double cycle_time, double end_time, const GaussScenarioOptions& o,
+                                                      const GaussNominalInertia& nominal, bool keep_rows, bool realtime,
+                                                      const BusCaseOptions& b);
+FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::JointChannel* map, GaussModelError e,
+                                                          double cycle_time, double end_time,
+                                                          const GaussScenarioOptions& o,
+                                                          const GaussNominalInertia& nominal, bool keep_rows);
 
 }  // namespace osftde::sim

@@ -10,6 +10,7 @@
 
 #include "osftde/hal/control_loop.hpp"
 #include "osftde/hal/canopen/master.hpp"
+#include "osftde/sim/bus_case.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/types.hpp"
 
@@ -90,13 +91,6 @@ PaperCaseResult run_paper_case(PaperController c, PaperModelError e, const Paper
 // running mode (bring-up and enabling take ticks before it). After the last
 // scored sample the drives are quick-stopped and the loop runs until they
 // report standstill. `stop` (SIGINT) ends the run early the same way.
-struct BusCaseOptions {
-  hal::TimeNs collect_timeout = 500 * hal::kNsPerUs;  // on the bus's clock, after the SYNC
-  hal::TimeNs enable_timeout = 2 * hal::kNsPerS;
-  hal::TimeNs stop_timeout = 2 * hal::kNsPerS;  // stopping -> fault when the drives do not report standstill
-  const std::atomic<bool>* stop = nullptr;
-  std::FILE* report = nullptr;  // the loop's timing report (realtime runs)
-};
 struct BusCaseResult {
   PaperCaseResult paper;
   hal::ControlLoopStats loop{};

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# HIL check: the paper's 3-DOF OSFTDE scenario, the firmware over vcan against
+# HIL check: a scenario of the firmware (the paper's 3-DOF OSFTDE scenario by
+# default; --robot panda: the figure eight on seven drives) over vcan against
 # the drive emulator (lock-step), compared number for number with the same
 # case run in-process through the same joint map (firmware --compare-inprocess
 # exits non-zero on any difference beyond --tolerance). The traffic is kept as
@@ -7,8 +8,10 @@
 # lasts, with an 8 MiB receive buffer and drop monitoring (-d: a DROPCOUNT
 # line in the log if candump lost frames; writing over 9p in the guest lost
 # about a fifth of them).
-#   paper_over_can.sh DRIVE_EMULATOR FIRMWARE [firmware options...]
-# Interfaces from OSFTDE_VCAN (first one used; "vcan0,vcan1" with --split).
+#   scenario_over_can.sh DRIVE_EMULATOR FIRMWARE [firmware options...]
+# Interfaces from OSFTDE_VCAN ("vcan0,vcan1": two buses, the joints split as
+# both programs split them by default, or by --split). The emulator gets the
+# firmware's --robot, --split and --period.
 set -uo pipefail
 emulator=$1 firmware=$2
 shift 2
@@ -32,8 +35,16 @@ if command -v candump >/dev/null; then
     dumps+=($!)
   done
 fi
-emu_args=(--iface "$ifaces" --robot paper_3dof --quiet)
-[[ " $* " == *" --split "* ]] && emu_args+=(--split "$(sed -E 's/.*--split ([0-9]+).*/\1/' <<<"$*")")
+emu_args=(--iface "$ifaces" --quiet)
+robot=paper_3dof
+args=("$@")
+for ((k = 0; k + 1 < ${#args[@]}; k++)); do
+  case ${args[k]} in
+    --robot) robot=${args[k + 1]} ;;
+    --split | --period) emu_args+=("${args[k]}" "${args[k + 1]}") ;;
+  esac
+done
+emu_args+=(--robot "$robot")
 "$emulator" "${emu_args[@]}" >"$out/emulator.log" 2>&1 &
 emu=$!
 pids+=("$emu")
