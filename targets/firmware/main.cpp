@@ -233,6 +233,10 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
   std::printf("figure eight: %.1f s per cycle, period %.1f ms; A_bar = %.4f A(q_rest), worst energy norm %.4f%s\n",
               opt.cycle_time, o.period * 1e3, nominal.scale, nominal.worst_energy_norm,
               nominal.admissible ? "" : " (NOT admissible)");
+  if (!nominal.admissible) {  // before bring-up: no drive has been touched
+    std::fprintf(stderr, "firmware: configuration refused: no A_bar keeps ||I - A^-1 A_bar|| < 1 on the grid\n");
+    std::exit(1);
+  }
   const sim::FigureEightBusResult r =
       sim::run_figure_eight_osftde_over_can(master, err, opt.cycle_time, opt.end_time, o, nominal, true, opt.realtime, bo);
   Outcome out;
