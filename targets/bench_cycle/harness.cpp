@@ -1,6 +1,7 @@
 #include "harness.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,7 +30,7 @@ namespace {
 
 const char* const kUsage =
     "usage: bench_cycle [--steps N] [--quick] [--warmup N] [--block N] [--out DIR]\n"
-    "                   [--only controller:n:k]... [--callgrind]\n"
+    "                   [--only controller:n:k]... [--callgrind] [--hil-timing FILE]\n"
     "  --steps N      timed steps per configuration (default 100000; with --callgrind:\n"
     "                 instrumented steps per configuration, default 1000)\n"
     "  --quick        smoke run: 2000 timed steps, 200 warm-up steps\n"
@@ -46,7 +47,9 @@ const char* const kUsage =
     "                 e.g. osftde:7:3, osftde:panda:2b (Panda target), gauss_m1:*:1, *:panda:*\n"
     "  --callgrind    run each selected configuration for a fixed number of steps with\n"
     "                 callgrind instrumentation on only around the step loop; run under\n"
-    "                 valgrind --tool=callgrind --instr-atstart=no (see run_callgrind.sh)\n";
+    "                 valgrind --tool=callgrind --instr-atstart=no (see run_callgrind.sh)\n"
+    "  --hil-timing F the HIL timing rows (the JSON array of tests/hil/hil_timing.sh: the cycle\n"
+    "                 over CAN per drive count), written into bench_cycle.json as \"hil_timing\"\n";
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;
@@ -273,6 +276,8 @@ int parse_options(int argc, char** argv, Options& o) {
       }
     } else if (a == "--callgrind") {
       o.callgrind = true;
+    } else if (a == "--hil-timing" && i + 1 < argc) {
+      o.hil_timing = argv[++i];
     } else if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 2;
@@ -503,6 +508,20 @@ int run_benchmark(const Options& o, const CaseList& timed, const CaseList& count
   }
 
   // JSON.
+  std::string hil_rows;
+  if (!o.hil_timing.empty()) {
+    std::ifstream in(o.hil_timing);
+    std::stringstream text;
+    text << in.rdbuf();
+    hil_rows = text.str();
+    const auto first = hil_rows.find_first_not_of(" \t\r\n");
+    if (!in || first == std::string::npos || hil_rows[first] != '[') {
+      std::fprintf(stderr, "bench_cycle: --hil-timing %s is not a JSON array (tests/hil/hil_timing.sh writes one)\n",
+                   o.hil_timing.c_str());
+      return 1;
+    }
+    while (!hil_rows.empty() && std::isspace(static_cast<unsigned char>(hil_rows.back()))) hil_rows.pop_back();
+  }
   std::filesystem::create_directories(o.out_dir);
   const std::string path = o.out_dir + "/bench_cycle.json";
   std::ofstream file(path);
@@ -563,6 +582,7 @@ int run_benchmark(const Options& o, const CaseList& timed, const CaseList& count
     }
     js.end_array();
   }
+  if (!hil_rows.empty()) js.key("hil_timing").raw(hil_rows);
   js.end_object();
   file.close();
   if (!file) {

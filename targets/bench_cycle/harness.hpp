@@ -19,6 +19,7 @@ struct Options {
   std::size_t callgrind_steps = 1000;  // instrumented steps per configuration
   bool callgrind = false;
   std::string out_dir = "results";
+  std::string hil_timing;  // --hil-timing FILE: rows of tests/hil/hil_timing.sh, copied into the JSON
   std::vector<std::string> only;  // "controller:n:k", '*' or empty = any
   // What main.cpp says about each peer (osf_dart, osf_kdl): built or not, model check.
   std::vector<std::pair<Kind, std::string>> peers;

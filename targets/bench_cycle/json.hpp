@@ -38,6 +38,12 @@ class JsonWriter {
     out_ << number(v);
     return *this;
   }
+  // A value that is already JSON (a file another tool wrote), copied verbatim.
+  JsonWriter& raw(const std::string& json) {
+    separate();
+    out_ << json;
+    return *this;
+  }
   JsonWriter& null() {
     separate();
     out_ << "null";

@@ -2,9 +2,12 @@
 // controller), moving the robot's plant in lock-step with the firmware's SYNC
 // (sim/drive_emulator.hpp). The other side of the HIL bus.
 //
-//   drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda [--node-base 1] [--split N]
-//                  [--period 0.001] [--initial q0,q1,...] [--fault SPEC ...] [--seed N]
-//                  [--max-syncs N] [--quiet]
+//   drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N]
+//                  [--node-base 1] [--split N] [--period 0.001] [--initial q0,q1,...]
+//                  [--fault SPEC ...] [--seed N] [--max-syncs N] [--quiet]
+//
+// --robot rotors --drives N (1..12): N independent rotors (sim::RotorPlant),
+// the load of the firmware's HIL timing mode.
 //
 // --split N: joints from index N (0-based) on the second interface (default
 // with two interfaces: half, rounded up: the Panda's joints 1-4 on the first,
@@ -41,6 +44,7 @@ struct Options {
   int iface_count = 0;
   sim::Robot robot = sim::Robot::paper_3dof;
   bool robot_given = false;
+  int drives = 0;  // rotors
   int node_base = 1;
   int split = -1;
   double period = 1e-3;
@@ -56,7 +60,7 @@ struct Options {
 
 void usage() {
   std::fprintf(stderr,
-               "usage: drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda [--node-base 1] [--split N]\n"
+               "usage: drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N] [--node-base 1] [--split N]\n"
                "                      [--period 0.001] [--initial q0,q1,...deg] [--fault JOINT:KIND[=VALUE][@START[-END]] ...]\n"
                "                      [--seed N] [--max-syncs N] [--quiet]\n"
                "  fault kinds: fault[=code] silence bus-off drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob\n");
@@ -109,10 +113,12 @@ bool parse(int argc, char** argv, Options& o) {
       }
     } else if (std::strcmp(a, "--robot") == 0) {
       if (!sim::parse_robot(v, o.robot)) {
-        std::fprintf(stderr, "drive_emulator: unknown robot %s (paper_3dof, panda)\n", v);
+        std::fprintf(stderr, "drive_emulator: unknown robot %s (paper_3dof, panda, rotors)\n", v);
         return false;
       }
       o.robot_given = true;
+    } else if (std::strcmp(a, "--drives") == 0) {
+      o.drives = static_cast<int>(std::strtol(v, &end, 10));
     } else if (std::strcmp(a, "--node-base") == 0) {
       o.node_base = static_cast<int>(std::strtol(v, &end, 10));
     } else if (std::strcmp(a, "--split") == 0) {
@@ -148,6 +154,10 @@ bool parse(int argc, char** argv, Options& o) {
   }
   if (!(o.period > 0.0)) {
     std::fprintf(stderr, "drive_emulator: --period must be positive\n");
+    return false;
+  }
+  if ((o.robot == sim::Robot::rotors) != (o.drives != 0) || sim::robot_dof(o.robot, o.drives) == 0) {
+    std::fprintf(stderr, "drive_emulator: --drives 1..%d goes with --robot rotors (only)\n", sim::kMaxRobotJoints);
     return false;
   }
   return true;
@@ -189,10 +199,8 @@ void print_summary(const sim::DriveEmulator& e) {
   }
 }
 
-template <typename Plant>
-int run(Plant& plant, const Options& o) {
-  sim::PlantAdapter<Plant> adapter(plant);
-  const int dof = Plant::N;
+int run(sim::EmulatedPlant& adapter, const Options& o) {
+  const int dof = adapter.dof();
   int split = o.split;
   if (o.iface_count == 2 && split < 0) split = (dof + 1) / 2;
   if (o.iface_count == 1 && split >= 0) {
@@ -203,7 +211,7 @@ int run(Plant& plant, const Options& o) {
     std::fprintf(stderr, "drive_emulator: with two interfaces --split must be in 1..%d\n", dof - 1);
     return 2;
   }
-  const sim::RobotJointMap map = sim::robot_joint_map(o.robot, o.node_base, o.iface_count == 2 ? split : -1);
+  const sim::RobotJointMap map = sim::robot_joint_map(o.robot, o.node_base, o.iface_count == 2 ? split : -1, o.drives);
 
   static hal::SocketCanIface sockets[sim::DriveEmulator::kMaxBuses];
   hal::CanIface* buses[sim::DriveEmulator::kMaxBuses] = {};
@@ -262,7 +270,7 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
-  const int dof = sim::robot_dof(o.robot);
+  const int dof = sim::robot_dof(o.robot, o.drives);
   if (o.initial_count != 0 && o.initial_count != dof) {
     std::fprintf(stderr, "drive_emulator: --initial needs %d angles\n", dof);
     return 2;
@@ -276,7 +284,12 @@ int main(int argc, char** argv) {
     Vec<double, 3> q0 = sim::PaperScenarioOptions{}.initial_posture;
     for (int i = 0; i < o.initial_count; ++i) q0(i) = o.initial_deg[i] * kPi / 180.0;
     plant.reset(q0);
-    return run(plant, o);
+    static sim::PlantAdapter<sim::PlanarPlant<double, 3>> adapter(plant);
+    return run(adapter, o);
+  }
+  if (o.robot == sim::Robot::rotors) {
+    static sim::RotorPlant rotors(dof, o.period);
+    return run(rotors, o);
   }
   static sim::SpatialPlant<double, 7>::Config c;
   c.model = models::panda<double>();
@@ -286,5 +299,6 @@ int main(int argc, char** argv) {
   Vec<double, 7> q0 = sim::GaussScenarioOptions{}.rest_posture;
   for (int i = 0; i < o.initial_count; ++i) q0(i) = o.initial_deg[i] * kPi / 180.0;
   plant.reset(q0);
-  return run(plant, o);
+  static sim::PlantAdapter<sim::SpatialPlant<double, 7>> adapter(plant);
+  return run(adapter, o);
 }

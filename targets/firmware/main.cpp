@@ -50,6 +50,7 @@
 #include "osftde/sim/robot_joint_maps.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
+#include "timing.hpp"
 
 namespace {
 
@@ -61,6 +62,9 @@ struct Options {
   int split = -1, node_base = 1;
   double duration = 4.0, settle = 1.0, period = -1.0, cycle_time = 4.0, end_time = 0.0;
   int grid_points = 3;  // figure_eight: A_bar search, postures per joint (3: host_sim's Table I)
+  bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
+  int drives = 0, cycles = 1000;
+  std::string environment = "native";
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
   double collect_timeout_ms = -1.0, stop_timeout_ms = 2000.0, tolerance = 0.0;
@@ -73,7 +77,9 @@ struct Options {
                "  paper: [--duration S] [--settle S], E = none|inertia_5pct|params_5pct|payload_5pct\n"
                "  figure_eight: [--cycle-time S] [--end-time S] [--grid-points P], E = none|alternating_10pct\n"
                "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
-               "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T]]\n",
+               "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T]]\n"
+               "  timing mode: firmware --timing --iface vcan0[,vcan1] --drives N [--period S] [--cycles K]\n"
+               "               [--environment TEXT] [--out DIR]   (drive_emulator --robot rotors --drives N)\n",
                why);
   std::exit(2);
 }
@@ -99,6 +105,10 @@ Options parse(int argc, char** argv) {
     else if (a == "--cycle-time") o.cycle_time = std::atof(next().c_str());
     else if (a == "--end-time") o.end_time = std::atof(next().c_str());
     else if (a == "--grid-points") o.grid_points = std::atoi(next().c_str());
+    else if (a == "--timing") o.timing = true;
+    else if (a == "--drives") o.drives = std::atoi(next().c_str());
+    else if (a == "--cycles") o.cycles = std::atoi(next().c_str());
+    else if (a == "--environment") o.environment = next();
     else if (a == "--out") o.out = next();
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--full-tpdo") o.full_tpdo = true;
@@ -108,6 +118,15 @@ Options parse(int argc, char** argv) {
     else if (a == "--tolerance") o.tolerance = std::atof(next().c_str());
     else usage(("unknown option " + a).c_str());
   }
+  if (o.timing) {
+    if (o.drives < 1 || o.drives > osftde::sim::kMaxRobotJoints) usage("--timing needs --drives 1..12");
+    if (o.cycles < 1) usage("--cycles must be >= 1");
+    o.robot = "rotors";
+    if (o.period < 0) o.period = 1e-3;
+    if (!(o.period >= 1e-4 && o.period <= 1e-2)) usage("--period must be within 0.1..10 ms");
+    return o;
+  }
+  if (o.drives != 0) usage("--drives goes with --timing");
   if (o.robot != "paper_3dof" && o.robot != "panda") usage("unknown --robot");
   if (o.robot == "panda" && o.scenario == "paper") o.scenario = "figure_eight";
   if ((o.robot == "paper_3dof") != (o.scenario == "paper"))
@@ -295,8 +314,9 @@ int main(int argc, char** argv) {
   sim::Robot robot{};
   sim::parse_robot(opt.robot.c_str(), robot);
   // Two buses and no --split: half the joints, rounded up, on the first (as the drive emulator).
-  const int split = opt.split >= 0 ? opt.split : (buses > 1 ? (sim::robot_dof(robot) + 1) / 2 : -1);
-  const sim::RobotJointMap map = sim::robot_joint_map(robot, opt.node_base, split);
+  const int dof = sim::robot_dof(robot, opt.drives);
+  const int split = opt.split >= 0 ? opt.split : (buses > 1 && dof > 1 ? (dof + 1) / 2 : -1);
+  const sim::RobotJointMap map = sim::robot_joint_map(robot, opt.node_base, split, opt.drives);
   if (sim::robot_bus_count(map) > buses) usage("--split puts joints on a second bus: give two --iface names");
 
   hal::canopen::MasterConfig mc;
@@ -305,8 +325,8 @@ int main(int argc, char** argv) {
   mc.buses = buses;
   mc.period = static_cast<hal::TimeNs>(std::llround(opt.period * 1e9));
   mc.lean_tpdo1 = !opt.full_tpdo;
-  if (!opt.realtime) {
-    // Lock-step: the drives' watchdogs on the firmware (RPDO deadline, heartbeat
+  if (!opt.realtime || opt.timing) {
+    // Lock-step (and the timing mode, which also runs in the TCG guest): the drives' watchdogs on the firmware (RPDO deadline, heartbeat
     // consumer) and the firmware's on them run on wall time, but a cycle takes
     // as long as the slower side needs. In a TCG guest the first call of each
     // code path pages the binary in over 9p (measured: up to ~90 ms), so the
@@ -323,6 +343,21 @@ int main(int argc, char** argv) {
   if (master.error() != hal::canopen::MasterError::none) {
     std::fprintf(stderr, "firmware: configuration refused: %s\n", master.error_text());
     return 1;
+  }
+
+  if (opt.timing) {
+    firmware::TimingOptions to;
+    to.period = opt.period;
+    to.cycles = opt.cycles;
+    to.environment = opt.environment.c_str();
+    fs::create_directories(opt.out);
+    const std::string path = (fs::path(opt.out) / ("hil_timing_" + std::to_string(map.joints) + "drives_" +
+                                                   std::to_string(buses) + "bus.json")).string();
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    const int rc = firmware::run_timing(master, mc, to, f);
+    if (f != nullptr) std::fclose(f);
+    std::printf("firmware: exit %d (%s)\n", rc, path.c_str());
+    return rc;
   }
 
   sim::BusCaseOptions bo;

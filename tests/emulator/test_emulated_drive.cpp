@@ -1291,7 +1291,8 @@ TEST(DriveEmulator, FaultSpecsParseAndScheduleAtTheirCycle) {
   CHECK(sim::parse_fault_spec("1:silence", f));
   CHECK(sim::parse_fault_spec("1:bad-dlc", f));
   CHECK(sim::parse_fault_spec("1:unknown-cob", f));
-  const char* bad[] = {"", "1", "0:fault", "9:fault", "1:explode", "1:drop", "1:drop=1.5", "1:delay=0",
+  // Joints are 1..DriveEmulator::kMaxJoints (12).
+  const char* bad[] = {"", "1", "0:fault", "13:fault", "1:explode", "1:drop", "1:drop=1.5", "1:delay=0",
                        "1:delay=17", "1:silence=1", "1:fault@x", "1:fault@5-5", "1:fault=0"};
   for (const char* s : bad) CHECK_FALSE_TEXT(sim::parse_fault_spec(s, f), s);
 
@@ -1317,4 +1318,38 @@ TEST(DriveEmulator, FaultSpecsParseAndScheduleAtTheirCycle) {
   }
   // Silent for the cycles that start with 3 and 4 completed.
   CHECK(have[0] && have[1] && have[2] && !have[3] && !have[4] && have[5] && have[6]);
+}
+
+TEST(DriveEmulator, RotorPlantIsTheClosedFormOfAConstantTorque) {
+  // J q'' = tau with tau held: q(t) = q0 + v0 t + tau t^2 / (2 J), exact per period.
+  constexpr int n = 12;
+  const double period = 4e-3, inertia = 0.01;
+  sim::RotorPlant p(n, period, inertia);
+  CHECK_EQUAL(n, p.dof());
+  CHECK_EQUAL(sim::RotorPlant::kMax, sim::RotorPlant(99, period).dof());  // clamped to the emulator's maximum
+  double tau[n], q[n], qd[n], m[n * n], h[n];
+  for (int i = 0; i < n; ++i) tau[i] = 0.1 * (i + 1) * (i % 2 ? -1 : 1);
+  for (int k = 0; k < 250; ++k) p.step(tau);
+  p.state(q, qd);
+  const double t = 250 * period;
+  DOUBLES_EQUAL(1.0, p.time(), 1e-12);
+  for (int i = 0; i < n; ++i) {
+    DOUBLES_EQUAL(tau[i] / inertia * t * t / 2, q[i], 1e-9);
+    DOUBLES_EQUAL(tau[i] / inertia * t, qd[i], 1e-9);
+  }
+  p.dynamics(m, h);
+  for (int i = 0; i < n; ++i) {
+    DOUBLES_EQUAL(0.0, h[i], 0.0);
+    for (int j = 0; j < n; ++j) DOUBLES_EQUAL(i == j ? inertia : 0.0, m[i * n + j], 0.0);
+  }
+  // Its joint map: nodes 1..n, half on each of two buses, the drive units of the header.
+  const sim::RobotJointMap map = sim::robot_joint_map(sim::Robot::rotors, 1, 6, n);
+  CHECK_EQUAL(n, map.joints);
+  CHECK_EQUAL(2, sim::robot_bus_count(map));
+  CHECK_EQUAL(0, sim::robot_dof(sim::Robot::rotors, 13));
+  for (int i = 0; i < n; ++i) {
+    CHECK_EQUAL(i + 1, map.channel[static_cast<std::size_t>(i)].node);
+    CHECK_EQUAL(i < 6 ? 0 : 1, map.channel[static_cast<std::size_t>(i)].bus);
+    DOUBLES_EQUAL(30.0, map.channel[static_cast<std::size_t>(i)].torque_limit(), 1e-12);  // 0.1 N m x 100 x 3
+  }
 }

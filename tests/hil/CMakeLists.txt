@@ -119,10 +119,19 @@ osftde_add_hil_check(NAME panda_over_two_buses
 # 0x6007 / 0x605A), asserted from hil_summary.json, the emulator's exit
 # summary and the candump capture (drive_faults.py). Debian's python3, stdlib.
 set(OSFTDE_HIL_PYTHON /usr/bin/python3 -B)
+
+# The HIL timing mode (firmware --timing against drive_emulator --robot
+# rotors): a short sweep, checked for what holds on any machine (README,
+# "Cycle time over the bus"; the full sweep is tests/hil/hil_timing.sh).
+osftde_add_hil_check(NAME timing_sweep
+                     COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/hil_timing_check.py
+                             $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                     IFACES vcan0,vcan1 TIMEOUT 240)
+
 foreach(case drive_fault drop bad_dlc unknown_cob silence bus_off)
-  # silence and bus_off run the 2000-cycle stop timeout at 15 ms a cycle (35-45 s in the guest).
+  # silence and bus_off run a 400-cycle stop timeout at 15 ms a cycle (about 10 s in the guest).
   if(case MATCHES "^(silence|bus_off)$")
-    set(t 150)
+    set(t 120)
   else()
     set(t 90)
   endif()

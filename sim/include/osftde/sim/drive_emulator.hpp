@@ -123,6 +123,43 @@ class PlantAdapter final : public EmulatedPlant {
   Plant& plant_;
 };
 
+// N independent rotors (1..DriveEmulator::kMaxJoints), inertia `inertia`
+// [kg m^2] each at the joint, no gravity, no friction: J qdd = tau, integrated
+// exactly over the period (constant tau). The load of the HIL timing mode.
+class RotorPlant final : public EmulatedPlant {
+ public:
+  static constexpr int kMax = 12;
+  RotorPlant(int joints, double period, double inertia = 0.01)
+      : n_(joints < 1 ? 1 : joints > kMax ? kMax : joints), period_(period), inertia_(inertia) {}
+  int dof() const override { return n_; }
+  void step(const double* tau) override {
+    for (int i = 0; i < n_; ++i) {
+      const double a = tau[i] / inertia_;
+      q_[i] += qd_[i] * period_ + 0.5 * a * period_ * period_;
+      qd_[i] += a * period_;
+    }
+    time_ += period_;
+  }
+  void state(double* q, double* qd) const override {
+    for (int i = 0; i < n_; ++i) {
+      q[i] = q_[i];
+      qd[i] = qd_[i];
+    }
+  }
+  double time() const override { return time_; }
+  void dynamics(double* mass_matrix, double* bias) const override {
+    for (int i = 0; i < n_; ++i) {
+      bias[i] = 0.0;
+      for (int j = 0; j < n_; ++j) mass_matrix[i * n_ + j] = i == j ? inertia_ : 0.0;
+    }
+  }
+
+ private:
+  int n_;
+  double period_, inertia_, time_ = 0.0;
+  double q_[kMax] = {}, qd_[kMax] = {};
+};
+
 struct DriveEmulatorOptions {
   double period = 1e-3;  // the plant's control period [s]
   DriveParameters drive{};  // every drive's tuning (unless setup() is given one per joint)
@@ -163,7 +200,7 @@ struct EmulatorCounters {
 
 class DriveEmulator {
  public:
-  static constexpr int kMaxJoints = 8;
+  static constexpr int kMaxJoints = 12;
   static constexpr int kMaxBuses = 4;
   static constexpr int kMaxScheduledFaults = 16;
 

@@ -31,6 +31,11 @@
 // continuous ratio): rated joint torque 29 N m (motor 0.29 N m, 0.029 N m per
 // unit) and 4 N m (motor 0.04 N m, 0.004 N m per unit), max 3000 per mille.
 // The figure-eight scenario peaks at 19.6 N m (joint 4) and 1.8 N m (joint 6).
+//
+// Rotors: N independent joints (1..12), each a drive on a 1:100 gear moving a
+// rotor of 0.01 kg m^2 (sim::RotorPlant), rated 0.1 N m at the motor (10 N m
+// at the joint), max 3000 per mille. No robot: the load of the HIL timing mode
+// (firmware --timing), where only the number of drives matters.
 #pragma once
 
 #include <array>
@@ -41,10 +46,16 @@
 
 namespace osftde::sim {
 
-enum class Robot : std::uint8_t { paper_3dof, panda };
+enum class Robot : std::uint8_t { paper_3dof, panda, rotors };
 
-inline const char* to_string(Robot r) { return r == Robot::paper_3dof ? "paper_3dof" : "panda"; }
+inline const char* to_string(Robot r) {
+  return r == Robot::paper_3dof ? "paper_3dof" : r == Robot::panda ? "panda" : "rotors";
+}
 inline bool parse_robot(const char* s, Robot& out) {
+  if (std::strcmp(s, "rotors") == 0) {
+    out = Robot::rotors;
+    return true;
+  }
   if (std::strcmp(s, "paper_3dof") == 0) {
     out = Robot::paper_3dof;
     return true;
@@ -56,20 +67,23 @@ inline bool parse_robot(const char* s, Robot& out) {
   return false;
 }
 
-constexpr int kMaxRobotJoints = 7;
+constexpr int kMaxRobotJoints = 12;
 
 struct RobotJointMap {
   int joints = 0;
   std::array<hal::canopen::JointChannel, kMaxRobotJoints> channel{};
 };
 
-constexpr int robot_dof(Robot r) { return r == Robot::paper_3dof ? 3 : 7; }
+// Joints of a robot; rotors: `rotors` of them (1..kMaxRobotJoints, else 0).
+constexpr int robot_dof(Robot r, int rotors = 0) {
+  return r == Robot::paper_3dof ? 3 : r == Robot::panda ? 7 : (rotors >= 1 && rotors <= kMaxRobotJoints ? rotors : 0);
+}
 
 // The robot's joint map with joint i on node `node_base + i`; joints from index
 // `split` on (0-based; split >= dof or < 0: none) on bus 1, the others on bus 0.
-inline RobotJointMap robot_joint_map(Robot r, int node_base = 1, int split = -1) {
+inline RobotJointMap robot_joint_map(Robot r, int node_base = 1, int split = -1, int rotors = 0) {
   RobotJointMap m;
-  m.joints = robot_dof(r);
+  m.joints = robot_dof(r, rotors);
   for (int i = 0; i < m.joints; ++i) {
     hal::canopen::JointChannel& c = m.channel[static_cast<std::size_t>(i)];
     c.bus = static_cast<std::uint8_t>(split >= 0 && i >= split ? 1 : 0);
@@ -82,6 +96,9 @@ inline RobotJointMap robot_joint_map(Robot r, int node_base = 1, int split = -1)
       constexpr std::uint16_t max[3] = {3000, 2500, 2000};
       c.rated_torque = rated[i];
       c.max_torque_per_mille = max[i];
+    } else if (r == Robot::rotors) {
+      c.rated_torque = 0.1;
+      c.max_torque_per_mille = 3000;
     } else {
       c.rated_torque = i < 4 ? 0.29 : 0.04;
       c.max_torque_per_mille = 3000;

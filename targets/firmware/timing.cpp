@@ -1,0 +1,150 @@
+// HIL timing mode. One cycle, as the control task runs it over CAN: at the
+// release (absolute wall-clock time k * period), SYNC on every bus, collect
+// every drive's TPDOs (deadline: collect_fraction of the period after the
+// release), then the RPDOs (controlword + target torque). Measured per cycle
+// on CLOCK_MONOTONIC:
+//   wake    release -> the thread runs (the OS's wake-up latency)
+//   in      SYNC sent -> every TPDO of the cycle received (the bus round trip:
+//           frames on the wire, the drives' answer, the receive path)
+//   cycle   SYNC sent -> every RPDO handed to the kernel (the whole exchange;
+//           no controller runs here: add the control step of bench_cycle for
+//           the robot, 0.2-1 us per step on this machine, README)
+//   cpu     the thread's own CPU time over sync + collect + write
+//           (CLOCK_THREAD_CPUTIME_ID: encode/decode and the syscalls, user and
+//           kernel; time blocked in poll() does not count)
+// Pacing is the wall clock; on a machine without vcan the kernel, its vcan
+// and both programs run in a QEMU/TCG guest (options.environment), where every
+// figure is emulated, far slower than native, and only the trend per drive
+// means something.
+#include "timing.hpp"
+
+#include <ctime>
+
+#include "osftde/hal/latency_histogram.hpp"
+#include "osftde/hal/linux/posix_clock.hpp"
+
+namespace osftde::firmware {
+
+namespace {
+
+hal::TimeNs thread_cpu() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<hal::TimeNs>(ts.tv_sec) * hal::kNsPerS + ts.tv_nsec;
+}
+
+using Histogram = hal::LatencyHistogram<20000>;  // 1 us bins up to 20 ms (a TCG guest's cycles are ms)
+
+void json_stats(std::FILE* f, const char* name, const Histogram& h, bool last = false) {
+  std::fprintf(f, "    \"%s_us\": {\"median\": %.1f, \"p99\": %.1f, \"max\": %.1f, \"mean\": %.2f}%s\n", name,
+               static_cast<double>(h.quantile(0.5)) / 1e3, static_cast<double>(h.quantile(0.99)) / 1e3,
+               static_cast<double>(h.max()) / 1e3, h.mean() / 1e3, last ? "" : ",");
+}
+
+}  // namespace
+
+int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& config, const TimingOptions& o,
+               std::FILE* json) {
+  hal::PosixClock clock;
+  const hal::TimeNs period = static_cast<hal::TimeNs>(o.period * 1e9);
+  const hal::TimeNs deadline_after = static_cast<hal::TimeNs>(o.collect_fraction * static_cast<double>(period));
+  double zero[hal::canopen::kMaxDrives] = {};
+
+  // Bring-up, polled every period as the loop would.
+  hal::TimeNs release = clock.now();
+  hal::BringUp b = hal::BringUp::in_progress;
+  for (int tick = 0; b == hal::BringUp::in_progress && tick < 60'000; ++tick) {
+    release += period;
+    clock.sleep_until(release);
+    master.poll(clock.now());
+    b = master.bring_up(clock.now());
+  }
+  if (b != hal::BringUp::done) {
+    std::fprintf(stderr, "firmware --timing: bring-up failed: %s\n", master.error_text());
+    return 1;
+  }
+
+  Histogram wake, in, cycle, cpu;
+  std::uint64_t overruns = 0, timeouts = 0, enable_cycles = 0;
+  enum class Phase { enabling, measuring, stopping } phase = Phase::enabling;
+  master.request(hal::DriveRequest::enable);
+  int measured = 0, stop_cycles = 0;
+  release = clock.now();
+  std::uint64_t skipped = 0;
+  while (true) {
+    release += period;
+    // Behind by more than a period (the last cycle overran): skip ahead to the
+    // latest period boundary, as the cyclic executive does, and count it.
+    const hal::TimeNs late = clock.now() - release;
+    if (late > period) {
+      release += late / period * period;
+      if (phase == Phase::measuring) skipped += static_cast<std::uint64_t>(late / period);
+    }
+    clock.sleep_until(release);
+    const hal::TimeNs w0 = clock.now();
+    const hal::TimeNs c0 = thread_cpu();
+    master.sync(w0);
+    const hal::BusResult r = master.collect(release + deadline_after);
+    const hal::TimeNs w1 = clock.now();
+    master.write(zero);
+    const hal::TimeNs w2 = clock.now();
+    const hal::TimeNs c1 = thread_cpu();
+    master.poll(w2);  // heartbeats, EMCY, bus state: the slow-rate work, not timed
+    if (phase == Phase::enabling) {
+      ++enable_cycles;
+      if (master.drives().all_enabled) phase = Phase::measuring;
+      if (enable_cycles > 20'000 || master.drives().any_fault) {
+        std::fprintf(stderr, "firmware --timing: the drives did not enable\n");
+        master.request(hal::DriveRequest::disable);
+        return 1;
+      }
+      continue;
+    }
+    if (phase == Phase::measuring) {
+      wake.add(w0 - release);
+      in.add(w1 - w0);
+      cycle.add(w2 - w0);
+      cpu.add(c1 - c0);
+      if (r != hal::BusResult::ok) ++timeouts;
+      if (w2 - release > period) ++overruns;
+      if (++measured == o.cycles) {
+        phase = Phase::stopping;
+        master.request(hal::DriveRequest::quick_stop);
+      }
+      continue;
+    }
+    if (master.drives().all_stopped || ++stop_cycles > 5000) break;
+  }
+  master.request(hal::DriveRequest::disable);
+  master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
+
+  double worst_utilisation = 0.0;
+  for (int i = 0; i < config.buses; ++i)
+    worst_utilisation = master.bus_utilisation(i) > worst_utilisation ? master.bus_utilisation(i) : worst_utilisation;
+  const double ceiling_hz = worst_utilisation > 0.0 ? 1.0 / (o.period * worst_utilisation) : 0.0;
+  std::printf("timing: %d drives on %d bus(es), %.0f Hz (%s), %d cycles; bus-load ceiling %.0f Hz\n", config.drives,
+              config.buses, 1.0 / o.period, o.environment, measured, ceiling_hz);
+  wake.print_summary(stdout, "wake");
+  in.print_summary(stdout, "tpdos_in");
+  cycle.print_summary(stdout, "cycle");
+  cpu.print_summary(stdout, "driver_cpu");
+  std::printf("timing: %llu overruns (cycle end past the period), %llu periods skipped, %llu incomplete collects\n",
+              static_cast<unsigned long long>(overruns), static_cast<unsigned long long>(skipped),
+              static_cast<unsigned long long>(timeouts));
+  if (json != nullptr) {
+    std::fprintf(json, "  {\n    \"drives\": %d, \"buses\": %d, \"rate_hz\": %.1f, \"cycles\": %d, \"environment\": \"%s\",\n",
+                 config.drives, config.buses, 1.0 / o.period, measured, o.environment);
+    std::fprintf(json, "    \"bus_load_worst\": %.4f, \"bus_load_ceiling_hz\": %.1f, \"overruns\": %llu, "
+                 "\"periods_skipped\": %llu, \"incomplete_collects\": %llu,\n",
+                 worst_utilisation, ceiling_hz, static_cast<unsigned long long>(overruns),
+                 static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(timeouts));
+    json_stats(json, "wake", wake);
+    json_stats(json, "tpdos_in", in);
+    json_stats(json, "cycle", cycle);
+    json_stats(json, "driver_cpu", cpu, true);
+    std::fprintf(json, "  }\n");
+  }
+  return 0;
+}
+
+}  // namespace osftde::firmware
