@@ -430,9 +430,11 @@ void EmulatedDrive::handle_sdo(const CanFrame& f) {
   co::SdoMessage reply;
   if (!co::decode_sdo(f, false, m, node)) {
     // Segmented and block transfers, unknown command specifiers, a DLC other than 8.
+    // The abort names the object the request named, if its bytes were sent (DLC >= 4;
+    // bytes past the DLC are not part of the frame), else object 0x0000:00.
     reply.kind = co::SdoKind::abort;
-    reply.index = static_cast<std::uint16_t>(co::get_le(f, 1, 2));
-    reply.subindex = f.data[3];
+    reply.index = f.dlc >= 3 ? static_cast<std::uint16_t>(co::get_le(f, 1, 2)) : 0;
+    reply.subindex = f.dlc >= 4 ? f.data[3] : 0;
     reply.value = co::sdo_abort::command_invalid;
   } else {
     reply.index = m.index;

@@ -441,6 +441,19 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
     UNSIGNED_LONGS_EQUAL_TEXT(ab::command_invalid, reply.value, "segmented/block/unknown command");
     LONGS_EQUAL(co::od::controlword, reply.index);
   }
+  // A request cut short (DLC below 8) is aborted; the abort echoes only the bytes that were sent.
+  for (std::uint8_t dlc : {0, 2, 3, 4, 7}) {
+    CanFrame f;
+    f.id = co::cob_id(co::Function::sdo_rx, r.node(0));
+    f.dlc = dlc;
+    f.data = {0x40, 0x41, 0x60, 0x05, 0, 0, 0, 0};  // upload 0x6041:05, all 8 bytes in the buffer
+    co::SdoMessage reply;
+    CHECK(r.sdo_raw(0, f, reply));
+    CHECK(reply.kind == co::SdoKind::abort);
+    UNSIGNED_LONGS_EQUAL(ab::command_invalid, reply.value);
+    LONGS_EQUAL(dlc >= 3 ? 0x6041 : 0, reply.index);
+    LONGS_EQUAL(dlc >= 4 ? 5 : 0, reply.subindex);
+  }
   // A client abort gets no answer.
   co::SdoMessage client_abort{co::SdoKind::abort, co::od::controlword, 0, ab::general, 0}, reply;
   CHECK_FALSE(r.sdo(0, client_abort, reply));
@@ -454,7 +467,7 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
   UNSIGNED_LONGS_EQUAL(3, r.value_of(0, co::od::tpdo_mapping, 0));
   CHECK(r.drive(0).state() == cia::State::switch_on_disabled);
   UNSIGNED_LONGS_EQUAL(0, r.drive(0).counters().faults_injected);
-  UNSIGNED_LONGS_EQUAL(30, r.emulator.counters().sdo_aborts);
+  UNSIGNED_LONGS_EQUAL(35, r.emulator.counters().sdo_aborts);  // every abort above, the 5 short requests too
 }
 
 TEST(EmulatedDrive, RejectedMappingsAbortAndLeaveTheMappingAsItWas) {
