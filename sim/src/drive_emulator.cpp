@@ -154,7 +154,7 @@ bool DriveEmulator::setup(EmulatedPlant& plant, const co::JointChannel* joints, 
                           hal::CanIface* const* buses, int bus_count, const DriveEmulatorOptions& options,
                           const DriveParameters* parameters) {
   if (joint_count < 1 || joint_count > kMaxJoints) {
-    error_ = "joint count not in 1..8";
+    error_ = "joint count not in 1..12";
     return false;
   }
   if (bus_count < 1 || bus_count > kMaxBuses) {
@@ -434,11 +434,13 @@ void DriveEmulator::run_cycle() {
     for (int i = 0; i < n; ++i) {
       act[i] = drives_[static_cast<std::size_t>(i)].actuation();
       if (act[i].kind == Actuation::torque) {
-        tau[i] = act[i].torque;
+        // rpdo_delay 1: the torque of the RPDO before, as a drive that actuates at the next SYNC.
+        tau[i] = options_.rpdo_delay ? delayed_torque_[static_cast<std::size_t>(i)] : act[i].torque;
         limited[i] = act[i].limited;
       } else {
         prescribed = true;
       }
+      delayed_torque_[static_cast<std::size_t>(i)] = act[i].kind == Actuation::torque ? act[i].torque : 0.0;
     }
     if (prescribed && !prescribed_torques(q, qd, act, tau, saturated)) {
       // M not positive definite: cannot happen for a physical plant; hold nothing.
@@ -456,6 +458,8 @@ void DriveEmulator::run_cycle() {
     plant_->step(tau);
     ++counters_.plant_steps;
     plant_->state(q, qd);
+  } else {
+    delayed_torque_.fill(0.0);
   }
   for (int i = 0; i < n; ++i)
     drives_[static_cast<std::size_t>(i)].complete_cycle(t, q[i], qd[i], motor[i], limited[i], slipped[i]);

@@ -427,11 +427,12 @@ FigureEightBusResult run_figure_eight_osftde_over_can(hal::canopen::CanOpenMaste
 FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::JointChannel* map, GaussModelError e,
                                                           double cycle_time, double end_time,
                                                           const GaussScenarioOptions& o,
-                                                          const GaussNominalInertia& nominal, bool keep_rows) {
+                                                          const GaussNominalInertia& nominal, bool keep_rows,
+                                                          int torque_delay) {
   const GaussCaseModels models = gauss_case_models(e, o.relative_error);
   SpatialPlant<double, 7> plant = make_plant(models, o);
   InProcessBus<double, 7, SpatialPlant<double, 7>> inner(plant);
-  JointMapBus<InProcessBus<double, 7, SpatialPlant<double, 7>>> bus(inner, map);
+  JointMapBus<InProcessBus<double, 7, SpatialPlant<double, 7>>> bus(inner, map, torque_delay);
   return run_osftde_on_bus(bus, e, cycle_time, end_time, o, nominal, keep_rows, /*realtime=*/false, BusCaseOptions{});
 }
 

@@ -240,7 +240,7 @@ BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, Pap
 
 BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
                                             const PaperScenarioOptions& o, const NominalInertia& nominal,
-                                            bool keep_rows) {
+                                            bool keep_rows, int torque_delay) {
   const PaperCaseModels models = paper_case_models(e, o.relative_error);
   PlanarPlant<double, 3>::Config pc;
   pc.model = models.plant;
@@ -249,7 +249,7 @@ BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* ma
   PlanarPlant<double, 3> plant(pc);
   plant.reset(o.initial_posture);
   InProcessBus<double, 3, PlanarPlant<double, 3>> inner(plant);
-  JointMapBus<InProcessBus<double, 3, PlanarPlant<double, 3>>> bus(inner, map);
+  JointMapBus<InProcessBus<double, 3, PlanarPlant<double, 3>>> bus(inner, map, torque_delay);
   PaperScenarioOptions virtual_time = o;
   virtual_time.realtime = false;
   return run_osftde_on_bus(bus, e, virtual_time, nominal, keep_rows, BusCaseOptions{});

@@ -4,7 +4,10 @@
 //
 //   drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N]
 //                  [--node-base 1] [--split N] [--period 0.001] [--initial q0,q1,...]
-//                  [--fault SPEC ...] [--seed N] [--max-syncs N] [--quiet]
+//                  [--fault SPEC ...] [--seed N] [--max-syncs N] [--rpdo-delay 0|1] [--quiet]
+//
+// --rpdo-delay 1: a target torque acts from the next SYNC on, one period later
+// than the in-process convention, as a real drive (DriveEmulatorOptions).
 //
 // --robot rotors --drives N (1..12): N independent rotors (sim::RotorPlant),
 // the load of the firmware's HIL timing mode.
@@ -45,6 +48,7 @@ struct Options {
   sim::Robot robot = sim::Robot::paper_3dof;
   bool robot_given = false;
   int drives = 0;  // rotors
+  int rpdo_delay = 0;
   int node_base = 1;
   int split = -1;
   double period = 1e-3;
@@ -62,7 +66,7 @@ void usage() {
   std::fprintf(stderr,
                "usage: drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N] [--node-base 1] [--split N]\n"
                "                      [--period 0.001] [--initial q0,q1,...deg] [--fault JOINT:KIND[=VALUE][@START[-END]] ...]\n"
-               "                      [--seed N] [--max-syncs N] [--quiet]\n"
+               "                      [--seed N] [--max-syncs N] [--rpdo-delay 0|1] [--quiet]\n"
                "  fault kinds: fault[=code] silence bus-off drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob\n");
 }
 
@@ -117,6 +121,9 @@ bool parse(int argc, char** argv, Options& o) {
         return false;
       }
       o.robot_given = true;
+    } else if (std::strcmp(a, "--rpdo-delay") == 0) {
+      o.rpdo_delay = static_cast<int>(std::strtol(v, &end, 10));
+      if (o.rpdo_delay != 0 && o.rpdo_delay != 1) end = nullptr;
     } else if (std::strcmp(a, "--drives") == 0) {
       o.drives = static_cast<int>(std::strtol(v, &end, 10));
     } else if (std::strcmp(a, "--node-base") == 0) {
@@ -221,6 +228,7 @@ int run(sim::EmulatedPlant& adapter, const Options& o) {
   }
   sim::DriveEmulatorOptions eo;
   eo.period = o.period;
+  eo.rpdo_delay = o.rpdo_delay;
   static sim::DriveEmulator emulator;
   if (!emulator.setup(adapter, map.channel.data(), map.joints, buses, o.iface_count, eo)) {
     std::fprintf(stderr, "drive_emulator: %s\n", emulator.error());

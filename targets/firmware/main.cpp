@@ -27,7 +27,10 @@
 // host's speed); --realtime paces the SYNC on the wall clock instead.
 // --compare-inprocess also runs the same case over the in-process plant seen
 // through the same joint map and exits non-zero when a measured position
-// differs by more than --tolerance (default 0: the two must be identical).
+// differs by more than --tolerance (default 0: the two must be identical);
+// --drive-delay 1 when the drives actuate a torque at the next SYNC
+// (drive_emulator --rpdo-delay 1, as real CiA 402 drives): the in-process run
+// then holds each torque back one cycle too.
 //
 // Writes DIR/hil_<controller>_<model error>.csv (the scenario's columns,
 // measured; figure_eight: hil_<robot>_figure_eight_<controller>_<error>.csv)
@@ -64,6 +67,7 @@ struct Options {
   int grid_points = 3;  // figure_eight: A_bar search, postures per joint (3: host_sim's Table I)
   bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
   int drives = 0, cycles = 1000;
+  int drive_delay = 0;  // --drive-delay 1: the drives actuate at the next SYNC (compare accordingly)
   std::string environment = "native";
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
@@ -77,7 +81,7 @@ struct Options {
                "  paper: [--duration S] [--settle S], E = none|inertia_5pct|params_5pct|payload_5pct\n"
                "  figure_eight: [--cycle-time S] [--end-time S] [--grid-points P], E = none|alternating_10pct\n"
                "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
-               "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T]]\n"
+               "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T] [--drive-delay 0|1]]\n"
                "  timing mode: firmware --timing --iface vcan0[,vcan1] --drives N [--period S] [--cycles K]\n"
                "               [--environment TEXT] [--out DIR]   (drive_emulator --robot rotors --drives N)\n",
                why);
@@ -106,6 +110,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--end-time") o.end_time = std::atof(next().c_str());
     else if (a == "--grid-points") o.grid_points = std::atoi(next().c_str());
     else if (a == "--timing") o.timing = true;
+    else if (a == "--drive-delay") o.drive_delay = std::atoi(next().c_str());
     else if (a == "--drives") o.drives = std::atoi(next().c_str());
     else if (a == "--cycles") o.cycles = std::atoi(next().c_str());
     else if (a == "--environment") o.environment = next();
@@ -127,6 +132,7 @@ Options parse(int argc, char** argv) {
     return o;
   }
   if (o.drives != 0) usage("--drives goes with --timing");
+  if (o.drive_delay != 0 && o.drive_delay != 1) usage("--drive-delay is 0 or 1");
   if (o.robot != "paper_3dof" && o.robot != "panda") usage("unknown --robot");
   if (o.robot == "panda" && o.scenario == "paper") o.scenario = "figure_eight";
   if ((o.robot == "paper_3dof") != (o.scenario == "paper"))
@@ -226,7 +232,8 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
   out.csv_ok = sim::write_case_csv(
       (fs::path(opt.out) / ("hil_osftde_" + std::string(sim::to_string(err)) + ".csv")).string(), r.paper);
   if (opt.compare) {
-    const sim::BusCaseResult ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true);
+    const sim::BusCaseResult ref =
+        sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true, opt.drive_delay);
     out.compared = true;
     out.same_rows = compare_rows(ref.paper.rows, r.paper.rows, 1, 9, out.max_difference);
     out.metrics_text += format("\nin-process through the same joint map: max EE deviation %.3f mm",
@@ -274,7 +281,7 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
       r.eight);
   if (opt.compare) {
     const sim::FigureEightBusResult ref = sim::run_figure_eight_osftde_joint_mapped(
-        map.channel.data(), err, opt.cycle_time, opt.end_time, o, nominal, true);
+        map.channel.data(), err, opt.cycle_time, opt.end_time, o, nominal, true, opt.drive_delay);
     out.compared = true;
     out.same_rows = compare_rows(ref.eight.rows, r.eight.rows, 1, 21, out.max_difference);
     out.metrics_text += format("\nin-process through the same joint map: RMS tool error %.3f mm, max %.3f mm",

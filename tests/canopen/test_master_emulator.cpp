@@ -50,10 +50,12 @@ struct Rig {
     return c;
   }
 
-  Rig() {
+  explicit Rig(int rpdo_delay = 0) {
     plant.reset(sim::PaperScenarioOptions{}.initial_posture);
     hal::CanIface* buses[1] = {emu};
-    CHECK_TRUE(emulator.setup(adapter, map.channel.data(), map.joints, buses, 1));
+    sim::DriveEmulatorOptions eo;
+    eo.rpdo_delay = rpdo_delay;
+    CHECK_TRUE(emulator.setup(adapter, map.channel.data(), map.joints, buses, 1, eo));
     // Whenever the firmware waits on an empty queue, the drives run until its deadline.
     fw->set_idle_hook([](void* self, hal::TimeNs deadline) { static_cast<Rig*>(self)->emulator.service(deadline); },
                       this);
@@ -169,6 +171,41 @@ TEST(MasterWithEmulator, PaperScenarioOverTheBusEqualsTheInProcessRunThroughTheJ
   CHECK(std::fabs(can.paper.rows.back()[14] - can.paper.rows.front()[14]) > 1e-3);
   // Every drive was quick-stopped and holds on its brake.
   for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).brake_engaged());
+}
+
+TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithOneCycleOfTorqueDelay) {
+  // A real CiA 402 drive applies a synchronous RPDO from the next SYNC on: the
+  // torque the firmware computes in cycle k acts one period later than on the
+  // in-process bus. The emulator with rpdo_delay 1 and the in-process run
+  // through a joint map that holds each torque back one cycle are again the
+  // same system; the delay itself changes the run (and costs accuracy).
+  Rig rig(/*rpdo_delay=*/1);
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  sim::PaperScenarioOptions o;
+  o.settle_time = 0.2;
+  o.duration = 0.6;
+  sim::BusCaseOptions b;
+  b.collect_timeout = 5 * kNsPerMs;
+  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  const sim::BusCaseResult delayed = sim::run_paper_osftde_joint_mapped(
+      rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true, /*torque_delay=*/1);
+  const sim::BusCaseResult prompt =
+      sim::run_paper_osftde_joint_mapped(rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  CHECK(can.loop.stop_reason == hal::SafeStopReason::requested);
+  CHECK_EQUAL(801u, can.running_cycles);
+  CHECK_EQUAL(delayed.paper.rows.size(), can.paper.rows.size());
+  double same = 0.0, versus_prompt = 0.0;
+  for (std::size_t k = 0; k < can.paper.rows.size() && k < delayed.paper.rows.size(); ++k)
+    for (std::size_t c = 1; c <= 9; ++c) {
+      same = std::fmax(same, std::fabs(delayed.paper.rows[k][c] - can.paper.rows[k][c]));
+      versus_prompt = std::fmax(versus_prompt, std::fabs(prompt.paper.rows[k][c] - can.paper.rows[k][c]));
+    }
+  DOUBLES_EQUAL(0.0, same, 0.0);
+  CHECK(versus_prompt > 1e-6);
+  // Still tracking (OSFTDE's estimate absorbs the delay as a disturbance), within a millimetre.
+  CHECK(can.paper.max_ee_deviation_m < 1e-3);
+  CHECK(!can.paper.faulted);
 }
 
 TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {

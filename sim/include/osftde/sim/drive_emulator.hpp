@@ -28,6 +28,8 @@
 //      0x606C / 0x6077, and the statusword into 0x6041;
 //  (4) sends every enabled TPDO (NMT operational, every n-th SYNC for
 //      transmission type n).
+// (DriveEmulatorOptions::rpdo_delay = 1 steps with the torque of the RPDOs
+// before SYNC k instead: a real drive's actuation at the next SYNC.)
 // The SYNC at which a drive becomes enabled therefore does not step (it was
 // switched on, not enabled, over the period before): the firmware's first
 // enabled sample is the initial posture at plant time 0, as the in-process
@@ -164,6 +166,11 @@ struct DriveEmulatorOptions {
   double period = 1e-3;  // the plant's control period [s]
   DriveParameters drive{};  // every drive's tuning (unless setup() is given one per joint)
   hal::TimeNs poll_slice = 200 * hal::kNsPerUs;  // several buses: longest wait on one
+  // When a target torque acts. 0: over the period that ends at the next SYNC
+  // (the in-process bus's zero-order hold, which HIL runs are compared with);
+  // 1: from the next SYNC on, one period later, as a real CiA 402 drive
+  // actuates a synchronous RPDO (sim::JointMapBus models the same delay).
+  int rpdo_delay = 0;
 };
 
 // A fault to inject at a SYNC cycle (command line: --fault, see parse_fault_spec).
@@ -256,6 +263,7 @@ class DriveEmulator {
   std::array<hal::CanIface*, kMaxBuses> buses_{};
   int bus_count_ = 0;
   DriveEmulatorOptions options_{};
+  std::array<double, kMaxJoints> delayed_torque_{};  // rpdo_delay 1: the torque of the RPDO before
   std::array<bool, kMaxBuses> sync_seen_{};
   int wait_bus_ = 0;
   struct Scheduled {

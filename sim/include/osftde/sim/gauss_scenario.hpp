@@ -123,7 +123,7 @@ bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r);
 // the first sample in running mode, and after the last sample the drives are
 // quick-stopped. end_time > 0 ends the run early (a part of the path); 0 runs
 // settle + ramp + the scored cycles. The control period is o.period (the
-// loop's tick and OSFTDE's L).
+// loop's tick and OSFTDE's L). torque_delay as in paper_scenario.hpp.
 struct FigureEightBusResult {
   GaussCaseResult eight;
   hal::ControlLoopStats loop{};
@@ -136,6 +136,7 @@ FigureEightBusResult run_figure_eight_osftde_over_can(hal::canopen::CanOpenMaste
 FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::JointChannel* map, GaussModelError e,
                                                           double cycle_time, double end_time,
                                                           const GaussScenarioOptions& o,
-                                                          const GaussNominalInertia& nominal, bool keep_rows);
+                                                          const GaussNominalInertia& nominal, bool keep_rows,
+                                                          int torque_delay = 0);
 
 }  // namespace osftde::sim

@@ -4,7 +4,9 @@
 // the drive's max torque, by the same functions (hal/canopen/joint_map.hpp)
 // the CANopen master and the drive emulator use. A HIL run over vcan and a
 // run through this bus are then the same discrete-time system, number for
-// number: the HIL tests compare the two.
+// number: the HIL tests compare the two. `torque_delay` 1 holds each written
+// torque back one cycle, as drive_emulator --rpdo-delay 1 (a real drive
+// actuates a synchronous RPDO at the next SYNC).
 #pragma once
 
 #include <array>
@@ -21,7 +23,8 @@ class JointMapBus {
   using Scalar = typename Inner::value_type;
   static constexpr int N = Inner::joints;
 
-  JointMapBus(Inner& inner, const hal::canopen::JointChannel* channels) : inner_(inner) {
+  JointMapBus(Inner& inner, const hal::canopen::JointChannel* channels, int torque_delay = 0)
+      : inner_(inner), delay_(torque_delay != 0) {
     for (int i = 0; i < N; ++i) channel_[static_cast<std::size_t>(i)] = channels[i];
   }
 
@@ -51,11 +54,16 @@ class JointMapBus {
       if (!std::isfinite(static_cast<double>(torque(i)))) return inner_.write(torque);  // the inner bus rejects it
       applied(i) = static_cast<Scalar>(hal::canopen::joint_torque(c, hal::canopen::torque_per_mille(c, static_cast<double>(torque(i)))));
     }
-    return inner_.write(applied);
+    if (!delay_) return inner_.write(applied);
+    const Vec<Scalar, N> now = pending_;
+    pending_ = applied;
+    return inner_.write(now);
   }
 
  private:
   Inner& inner_;
+  bool delay_ = false;
+  Vec<Scalar, N> pending_ = Vec<Scalar, N>::Zero();  // torque_delay 1: written, acts next cycle
   std::array<hal::canopen::JointChannel, N> channel_{};
 };
 

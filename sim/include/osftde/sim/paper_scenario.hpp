@@ -99,8 +99,10 @@ struct BusCaseResult {
 BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, PaperModelError e,
                                         const PaperScenarioOptions& o, const NominalInertia& nominal, bool keep_rows,
                                         const BusCaseOptions& b);
+// torque_delay 1: each torque acts one cycle later (JointMapBus), as over drives
+// that actuate at the next SYNC (drive_emulator --rpdo-delay 1).
 BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
                                             const PaperScenarioOptions& o, const NominalInertia& nominal,
-                                            bool keep_rows);
+                                            bool keep_rows, int torque_delay = 0);
 
 }  // namespace osftde::sim
