@@ -139,16 +139,22 @@ struct PaperProbe {
   double phi_d = 0.0;
 };
 
-template <typename Controller>
-void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
-                      const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
-                      bool keep_rows, PaperCaseResult& res) {
+// The true arm at the initial posture.
+PlanarPlant<double, 3> make_plant(const PaperCaseModels& models, const PaperScenarioOptions& o) {
   PlanarPlant<double, 3>::Config pc;
   pc.model = models.plant;
   pc.period = o.period;
   pc.substeps = o.substeps;
   PlanarPlant<double, 3> plant(pc);
   plant.reset(o.initial_posture);
+  return plant;
+}
+
+template <typename Controller>
+void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
+                      const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
+                      bool keep_rows, PaperCaseResult& res) {
+  PlanarPlant<double, 3> plant = make_plant(models, o);
 
   PaperProbe probe(o, models, nominal);
   res.controller = which;
@@ -242,12 +248,7 @@ BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* ma
                                             const PaperScenarioOptions& o, const NominalInertia& nominal,
                                             bool keep_rows, int torque_delay) {
   const PaperCaseModels models = paper_case_models(e, o.relative_error);
-  PlanarPlant<double, 3>::Config pc;
-  pc.model = models.plant;
-  pc.period = o.period;
-  pc.substeps = o.substeps;
-  PlanarPlant<double, 3> plant(pc);
-  plant.reset(o.initial_posture);
+  PlanarPlant<double, 3> plant = make_plant(models, o);
   InProcessBus<double, 3, PlanarPlant<double, 3>> inner(plant);
   JointMapBus<InProcessBus<double, 3, PlanarPlant<double, 3>>> bus(inner, map, torque_delay);
   PaperScenarioOptions virtual_time = o;

@@ -79,14 +79,36 @@ sim::NominalInertia paper_nominal() {
   return {table_matrix<double, 3>(generated::paper_arm.nominal_inertia_inverse)};
 }
 
-// A short paper case (0.2 s hold, then `duration` of swing) over the master.
-sim::BusCaseResult run_short_case(hal::canopen::CanOpenMaster& master, double duration, hal::TimeNs collect_timeout) {
+// A short paper case: 0.2 s hold, then `duration` of swing.
+sim::PaperScenarioOptions short_options(double duration) {
   sim::PaperScenarioOptions o;
   o.settle_time = 0.2;
   o.duration = duration;
+  return o;
+}
+
+// The short case over the master.
+sim::BusCaseResult run_short_case(hal::canopen::CanOpenMaster& master, double duration,
+                                  hal::TimeNs collect_timeout = 5 * kNsPerMs) {
   sim::BusCaseOptions b;
   b.collect_timeout = collect_timeout;
-  return sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
+  return sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, short_options(duration), paper_nominal(),
+                                        true, b);
+}
+
+// The short case in-process through the joint map (torque_delay: JointMapBus).
+sim::BusCaseResult run_short_case_in_process(const sim::RobotJointMap& map, double duration, int torque_delay = 0) {
+  return sim::run_paper_osftde_joint_mapped(map.channel.data(), sim::PaperModelError::none, short_options(duration),
+                                            paper_nominal(), true, torque_delay);
+}
+
+// Largest |a - b| over columns first..last of two runs' rows (over the rows both have).
+template <typename Rows>
+double max_row_difference(const Rows& a, const Rows& b, std::size_t first, std::size_t last) {
+  double d = 0.0;
+  for (std::size_t k = 0; k < a.size() && k < b.size(); ++k)
+    for (std::size_t c = first; c <= last; ++c) d = std::fmax(d, std::fabs(a[k][c] - b[k][c]));
+  return d;
 }
 
 }  // namespace
@@ -148,23 +170,14 @@ TEST(MasterWithEmulator, PaperScenarioOverTheBusEqualsTheInProcessRunThroughTheJ
   Rig rig;
   hal::CanIface* buses[1] = {rig.fw};
   hal::canopen::CanOpenMaster master(buses, rig.mc);
-  sim::PaperScenarioOptions o;
-  o.settle_time = 0.2;
-  o.duration = 0.6;
-  sim::BusCaseOptions b;
-  b.collect_timeout = 5 * kNsPerMs;
-  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
-  const sim::BusCaseResult ref =
-      sim::run_paper_osftde_joint_mapped(rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  const sim::BusCaseResult can = run_short_case(master, 0.6);
+  const sim::BusCaseResult ref = run_short_case_in_process(rig.map, 0.6);
   CHECK(master.error() == hal::canopen::MasterError::none);
   CHECK(can.loop.stop_reason == hal::SafeStopReason::requested);  // the run's end, not a fault
   CHECK(can.loop.final_mode == hal::ControlMode::stopped);
   CHECK_EQUAL(801u, can.running_cycles);
   CHECK_EQUAL(ref.paper.rows.size(), can.paper.rows.size());
-  double max_diff = 0.0;
-  for (std::size_t k = 0; k < ref.paper.rows.size() && k < can.paper.rows.size(); ++k)
-    for (std::size_t c = 0; c <= 9; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.paper.rows[k][c] - can.paper.rows[k][c]));
-  DOUBLES_EQUAL(0.0, max_diff, 0.0);  // the same discrete-time system, number for number
+  DOUBLES_EQUAL(0.0, max_row_difference(ref.paper.rows, can.paper.rows, 0, 9), 0.0);  // the same system, number for number
   CHECK(can.paper.max_ee_deviation_m < 1e-3);
   CHECK(can.paper.max_ee_deviation_m > 0.0);
   // The arm moved: the orientation swing ran.
@@ -182,27 +195,14 @@ TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithO
   Rig rig(/*rpdo_delay=*/1);
   hal::CanIface* buses[1] = {rig.fw};
   hal::canopen::CanOpenMaster master(buses, rig.mc);
-  sim::PaperScenarioOptions o;
-  o.settle_time = 0.2;
-  o.duration = 0.6;
-  sim::BusCaseOptions b;
-  b.collect_timeout = 5 * kNsPerMs;
-  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
-  const sim::BusCaseResult delayed = sim::run_paper_osftde_joint_mapped(
-      rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true, /*torque_delay=*/1);
-  const sim::BusCaseResult prompt =
-      sim::run_paper_osftde_joint_mapped(rig.map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  const sim::BusCaseResult can = run_short_case(master, 0.6);
+  const sim::BusCaseResult delayed = run_short_case_in_process(rig.map, 0.6, /*torque_delay=*/1);
+  const sim::BusCaseResult prompt = run_short_case_in_process(rig.map, 0.6);
   CHECK(can.loop.stop_reason == hal::SafeStopReason::requested);
   CHECK_EQUAL(801u, can.running_cycles);
   CHECK_EQUAL(delayed.paper.rows.size(), can.paper.rows.size());
-  double same = 0.0, versus_prompt = 0.0;
-  for (std::size_t k = 0; k < can.paper.rows.size() && k < delayed.paper.rows.size(); ++k)
-    for (std::size_t c = 1; c <= 9; ++c) {
-      same = std::fmax(same, std::fabs(delayed.paper.rows[k][c] - can.paper.rows[k][c]));
-      versus_prompt = std::fmax(versus_prompt, std::fabs(prompt.paper.rows[k][c] - can.paper.rows[k][c]));
-    }
-  DOUBLES_EQUAL(0.0, same, 0.0);
-  CHECK(versus_prompt > 1e-6);
+  DOUBLES_EQUAL(0.0, max_row_difference(delayed.paper.rows, can.paper.rows, 1, 9), 0.0);
+  CHECK(max_row_difference(prompt.paper.rows, can.paper.rows, 1, 9) > 1e-6);
   // Still tracking (OSFTDE's estimate absorbs the delay as a disturbance), within a millimetre.
   CHECK(can.paper.max_ee_deviation_m < 1e-3);
   CHECK(!can.paper.faulted);
@@ -296,21 +296,12 @@ TEST(MasterWithEmulator, TwoBusesBehindOneMasterGiveTheSameRunAsOne) {
   hal::CanIface* fw_buses[2] = {fw0, fw1};
   hal::canopen::CanOpenMaster master(fw_buses, mc);
   CHECK(master.error() == hal::canopen::MasterError::none);
-  sim::PaperScenarioOptions o;
-  o.settle_time = 0.2;
-  o.duration = 0.3;
-  sim::BusCaseOptions b;
-  b.collect_timeout = 5 * kNsPerMs;
-  const sim::BusCaseResult can = sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, o, paper_nominal(), true, b);
-  const sim::BusCaseResult ref =
-      sim::run_paper_osftde_joint_mapped(map.channel.data(), sim::PaperModelError::none, o, paper_nominal(), true);
+  const sim::BusCaseResult can = run_short_case(master, 0.3);
+  const sim::BusCaseResult ref = run_short_case_in_process(map, 0.3);
   STRCMP_EQUAL("", master.error_text());
   CHECK_EQUAL(501u, can.running_cycles);
   CHECK_EQUAL(ref.paper.rows.size(), can.paper.rows.size());
-  double max_diff = 0.0;
-  for (std::size_t k = 0; k < ref.paper.rows.size() && k < can.paper.rows.size(); ++k)
-    for (std::size_t c = 0; c <= 9; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.paper.rows[k][c] - can.paper.rows[k][c]));
-  DOUBLES_EQUAL(0.0, max_diff, 0.0);
+  DOUBLES_EQUAL(0.0, max_row_difference(ref.paper.rows, can.paper.rows, 0, 9), 0.0);
   CHECK_EQUAL(0u, emulator.counters().incomplete_cycles);
   CHECK(master.drive(2).torque_actual != 0);  // the full TPDO1 carries torque actual
 }
@@ -375,10 +366,7 @@ TEST(MasterWithEmulator, PandaFigureEightOnSevenDrivesOverTwoBusesEqualsTheInPro
   CHECK_EQUAL(751u, can.running_cycles);
   CHECK_FALSE(can.eight.faulted);
   CHECK_EQUAL(ref.eight.rows.size(), can.eight.rows.size());
-  double max_diff = 0.0;
-  for (std::size_t k = 0; k < ref.eight.rows.size() && k < can.eight.rows.size(); ++k)
-    for (std::size_t c = 0; c <= 21; ++c) max_diff = std::fmax(max_diff, std::fabs(ref.eight.rows[k][c] - can.eight.rows[k][c]));
-  DOUBLES_EQUAL(0.0, max_diff, 0.0);
+  DOUBLES_EQUAL(0.0, max_row_difference(ref.eight.rows, can.eight.rows, 0, 21), 0.0);
   CHECK_EQUAL(0u, emulator.counters().incomplete_cycles);
   // The tool moved along the path (not a run that stood still) and tracked it.
   const auto& last = can.eight.rows.back();

@@ -34,41 +34,23 @@ SDO_ABORT_TEXT = {0x06020000: "object does not exist", 0x06090011: "sub-index do
                   0x05040001: "command specifier not valid"}
 
 
+# (mask, value, name), first match wins: CiA 402-2 table 30 (statusword) and table 7 (controlword),
+# named as the firmware and the emulator name them.
+STATUSWORD_STATES = [(0x4F, 0x00, "not_ready_to_switch_on"), (0x4F, 0x40, "switch_on_disabled"),
+                     (0x6F, 0x21, "ready_to_switch_on"), (0x6F, 0x23, "switched_on"),
+                     (0x6F, 0x27, "operation_enabled"), (0x6F, 0x07, "quick_stop_active"),
+                     (0x4F, 0x0F, "fault_reaction_active"), (0x4F, 0x08, "fault")]
+CONTROLWORD_COMMANDS = [(0x80, 0x80, "fault_reset"), (0x02, 0x00, "disable_voltage"), (0x06, 0x02, "quick_stop"),
+                        (0x0F, 0x06, "shutdown"), (0x0F, 0x07, "switch_on"), (0x0F, 0x0F, "enable_operation")]
+
+
 def cia402_state(sw):
-    """The state a statusword reports (CiA 402-2 table 30), named as the firmware and the emulator name it."""
-    if sw & 0x4F == 0x00:
-        return "not_ready_to_switch_on"
-    if sw & 0x4F == 0x40:
-        return "switch_on_disabled"
-    if sw & 0x6F == 0x21:
-        return "ready_to_switch_on"
-    if sw & 0x6F == 0x23:
-        return "switched_on"
-    if sw & 0x6F == 0x27:
-        return "operation_enabled"
-    if sw & 0x6F == 0x07:
-        return "quick_stop_active"
-    if sw & 0x4F == 0x0F:
-        return "fault_reaction_active"
-    if sw & 0x4F == 0x08:
-        return "fault"
-    return "unknown"
+    """The state a statusword reports."""
+    return next((name for mask, value, name in STATUSWORD_STATES if sw & mask == value), "unknown")
 
 
 def controlword_name(cw):
-    if cw & 0x80:
-        return "fault_reset"
-    if cw & 0x02 == 0:
-        return "disable_voltage"
-    if cw & 0x06 == 0x02:
-        return "quick_stop"
-    if cw & 0x0F == 0x06:
-        return "shutdown"
-    if cw & 0x0F == 0x07:
-        return "switch_on"
-    if cw & 0x0F == 0x0F:
-        return "enable_operation"
-    return "0x%04X" % cw
+    return next((name for mask, value, name in CONTROLWORD_COMMANDS if cw & mask == value), "0x%04X" % cw)
 
 
 NMT_COMMANDS = {0x01: "start", 0x02: "stop", 0x80: "enter_pre_operational", 0x81: "reset_node", 0x82: "reset_communication"}
@@ -331,39 +313,34 @@ class Timeline:
                 r = f
         return r
 
+    def _words(self, can_id):
+        """(t, sync, first 16-bit word) of every frame on `can_id` that carries one: the statusword of a
+        TPDO1, the controlword of an RPDO1."""
+        return [(t, k, d[0] | d[1] << 8) for t, k, i, d in self.frames if i == can_id and len(d) >= 2]
+
+    @staticmethod
+    def _changes(words):
+        out, prev = [], None
+        for t, k, w in words:
+            if w != prev:
+                out.append((t, k, w))
+            prev = w
+        return out
+
     def statuswords(self, node):
         """(t, sync, statusword) of every TPDO1 of `node` whose statusword differs from the one before."""
-        out, prev = [], None
-        for t, k, can_id, d in self.frames:
-            if can_id == TPDO1 + node and len(d) >= 2:
-                sw = d[0] | d[1] << 8
-                if sw != prev:
-                    out.append((t, k, sw))
-                prev = sw
-        return out
+        return self._changes(self._words(TPDO1 + node))
 
     def controlwords(self, node):
-        out, prev = [], None
-        for t, k, can_id, d in self.frames:
-            if can_id == RPDO1 + node and len(d) >= 2:
-                cw = d[0] | d[1] << 8
-                if cw != prev:
-                    out.append((t, k, cw))
-                prev = cw
-        return out
+        return self._changes(self._words(RPDO1 + node))
 
     def first_controlword(self, node, name, after_sync=0):
-        for t, k, can_id, d in self.frames:
-            if can_id == RPDO1 + node and len(d) >= 2 and k >= after_sync and controlword_name(d[0] | d[1] << 8) == name:
-                return t, k
-        return None
+        return next(((t, k) for t, k, cw in self._words(RPDO1 + node) if k >= after_sync and controlword_name(cw) == name),
+                    None)
 
     def first_state(self, node, state, after_t=0.0):
         """First TPDO1 of `node` after `after_t` whose statusword reports `state`."""
-        for t, k, can_id, d in self.frames:
-            if can_id == TPDO1 + node and len(d) >= 2 and t > after_t and cia402_state(d[0] | d[1] << 8) == state:
-                return t, k
-        return None
+        return next(((t, k) for t, k, sw in self._words(TPDO1 + node) if t > after_t and cia402_state(sw) == state), None)
 
     def emcy(self, node=None):
         """(t, sync, node, error code, error register) of every EMCY frame."""

@@ -335,6 +335,25 @@ TEST(SocketCanHil, ErrorFramesSetTheBusStateAndAreNotData) {
               static_cast<unsigned long long>(can.stats().error_frames));
 }
 
+namespace {
+// `n` 8-byte frames on ids base + (i & 0xFF), each send with `wait` [ns] to its deadline; counted by result.
+struct Burst {
+  int ok = 0, overflow = 0, other = 0;
+  TimeNs time = 0;
+};
+Burst send_burst(SocketCanIface& can, std::uint32_t base, int n, TimeNs wait) {
+  Burst b;
+  const TimeNs t0 = can.now();
+  for (int i = 0; i < n; ++i) {
+    const CanResult r = can.send(frame(base + static_cast<std::uint32_t>(i & 0xFF), 8, static_cast<std::uint8_t>(i)),
+                                 can.now() + wait);
+    (r == CanResult::ok ? b.ok : r == CanResult::tx_overflow ? b.overflow : b.other) += 1;
+  }
+  b.time = can.now() - t0;
+  return b;
+}
+}  // namespace
+
 TEST(SocketCanHil, BurstWithoutReaderIsCountedNotFatal) {
   SocketCanIface a, b;
   open_or_fail(a);
@@ -342,19 +361,9 @@ TEST(SocketCanHil, BurstWithoutReaderIsCountedNotFatal) {
   const CanFilter burst_ids[] = {{0x500, 0x700}};
   CHECK_TRUE(b.set_filters(burst_ids, 1));
   constexpr int kBurst = 1000;
-  int ok = 0, overflow = 0, other = 0;
-  const TimeNs t0 = a.now();
-  for (int i = 0; i < kBurst; ++i) {
-    const CanResult r = a.send(frame(0x500 + (i & 0xFF), 8, static_cast<std::uint8_t>(i)), a.now() + 10 * kNsPerMs);
-    if (r == CanResult::ok) {
-      ++ok;
-    } else if (r == CanResult::tx_overflow) {
-      ++overflow;
-    } else {
-      ++other;
-    }
-  }
-  const TimeNs send_time = a.now() - t0;
+  const Burst burst = send_burst(a, 0x500, kBurst, 10 * kNsPerMs);
+  const int ok = burst.ok, overflow = burst.overflow, other = burst.other;
+  const TimeNs send_time = burst.time;
   CHECK_EQUAL(0, other);
   CHECK_EQUAL(static_cast<std::uint64_t>(ok), a.stats().tx_frames);
   CHECK_EQUAL(static_cast<std::uint64_t>(overflow), a.stats().tx_dropped);
@@ -404,19 +413,9 @@ TEST(SocketCanTxOverflow, FullQueueIsRetriedUntilTheDeadlineThenDropped) {
 
   // Deadline now: one try each, no waiting.
   constexpr int kBurst = 200;
-  int ok = 0, overflow = 0, other = 0;
-  const TimeNs t0 = a.now();
-  for (int i = 0; i < kBurst; ++i) {
-    const CanResult r = a.send(frame(0x200 + (i & 0xFF), 8, static_cast<std::uint8_t>(i)), a.now());
-    if (r == CanResult::ok) {
-      ++ok;
-    } else if (r == CanResult::tx_overflow) {
-      ++overflow;
-    } else {
-      ++other;
-    }
-  }
-  const TimeNs burst_time = a.now() - t0;
+  const Burst burst = send_burst(a, 0x200, kBurst, 0);
+  const int ok = burst.ok, overflow = burst.overflow, other = burst.other;
+  const TimeNs burst_time = burst.time;
   CHECK_EQUAL(0, other);
   if (overflow == 0) FAIL("no send overflowed: is the qdisc of throttled.sh on this interface?");
   CHECK_EQUAL(static_cast<std::uint64_t>(overflow), a.stats().tx_dropped);

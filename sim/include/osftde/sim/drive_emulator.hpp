@@ -130,7 +130,7 @@ class PlantAdapter final : public EmulatedPlant {
 // exactly over the period (constant tau). The load of the HIL timing mode.
 class RotorPlant final : public EmulatedPlant {
  public:
-  static constexpr int kMax = 12;
+  static constexpr int kMax = 12;  // DriveEmulator::kMaxJoints (asserted below)
   RotorPlant(int joints, double period, double inertia = 0.01)
       : n_(joints < 1 ? 1 : joints > kMax ? kMax : joints), period_(period), inertia_(inertia) {}
   int dof() const override { return n_; }
@@ -275,5 +275,6 @@ class DriveEmulator {
   EmulatorCounters counters_{};
   const char* error_ = "";
 };
+static_assert(RotorPlant::kMax == DriveEmulator::kMaxJoints, "a rotor per emulated drive");
 
 }  // namespace osftde::sim
