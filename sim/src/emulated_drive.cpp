@@ -538,9 +538,9 @@ std::uint32_t EmulatedDrive::sdo_download(std::uint16_t index, std::uint8_t sub,
   const std::uint32_t v = value & type_mask(e.type);
 
   if (is_pdo_comm(index) && sub == 1) {
-    // CiA 301 7.5.2.35: 11-bit identifiers only; the identifier of a valid
-    // PDO cannot change (disable it first: bit 31).
-    if ((v & 0x3FFFF800u) != 0 || (v & 0x7FF) == 0) return co::sdo_abort::value_range;
+    // CiA 301 7.5.2.35: 11-bit identifiers only, none of the restricted ones
+    // (7.3.5); the identifier of a valid PDO cannot change (disable it first: bit 31).
+    if ((v & 0x3FFFF800u) != 0 || co::restricted_cob_id(v & 0x7FF)) return co::sdo_abort::value_range;
     const std::uint32_t cur = e.value;
     const bool cur_valid = (cur & co::kPdoCobIdInvalid) == 0, new_valid = (v & co::kPdoCobIdInvalid) == 0;
     if (cur_valid && new_valid && (cur & 0x7FF) != (v & 0x7FF)) return co::sdo_abort::value_range;

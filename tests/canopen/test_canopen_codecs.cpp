@@ -51,6 +51,32 @@ TEST(CanOpenCodec, NmtStartNodeIsTwoBytesOnCobIdZero) {
   CHECK_FALSE(decode_nmt(frame(0x000, {0x01, 0x80}), m));        // node 128
 }
 
+TEST(CanOpenCodec, RestrictedCobIdsAreThoseOfCia301Table) {
+  // The table's bounds, written out: restricted, and the identifier either side not.
+  const std::uint32_t ranges[][2] = {{0x000, 0x07F}, {0x101, 0x180}, {0x581, 0x5FF},
+                                     {0x601, 0x67F}, {0x6E0, 0x6FF}, {0x701, 0x7FF}};
+  int restricted = 0;
+  for (std::uint32_t id = 0; id <= 0x7FF; ++id) restricted += restricted_cob_id(id);
+  int in_table = 0;
+  for (const auto& r : ranges) {
+    CHECK(restricted_cob_id(r[0]));
+    CHECK(restricted_cob_id(r[1]));
+    in_table += static_cast<int>(r[1] - r[0] + 1);
+  }
+  CHECK_EQUAL(in_table, restricted);
+  CHECK_FALSE(restricted_cob_id(0x080));  // SYNC (configurable, 0x1005)
+  CHECK_FALSE(restricted_cob_id(0x100));  // TIME
+  CHECK_FALSE(restricted_cob_id(0x6DF));
+  // Every node's default PDO and EMCY identifiers are allowed; its SDO and heartbeat ones are not.
+  for (int n = 1; n <= kMaxNodeId; ++n) {
+    const auto node = static_cast<std::uint8_t>(n);
+    for (Function f : {Function::emcy, Function::tpdo1, Function::rpdo1, Function::tpdo2, Function::rpdo2,
+                       Function::tpdo3, Function::rpdo3, Function::tpdo4, Function::rpdo4})
+      CHECK_FALSE(restricted_cob_id(cob_id(f, node)));
+    for (Function f : {Function::sdo_tx, Function::sdo_rx, Function::heartbeat}) CHECK(restricted_cob_id(cob_id(f, node)));
+  }
+}
+
 TEST(CanOpenCodec, HeartbeatAndSync) {
   check_bytes(encode_heartbeat({3, NmtState::operational}), 0x703, {0x05});
   Heartbeat h;

@@ -422,6 +422,13 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
   // A valid PDO's COB-ID cannot change; 29-bit identifiers are not supported.
   UNSIGNED_LONGS_EQUAL(ab::value_range, r.write(0, co::od::tpdo_communication, 1, 0x190, 4));
   UNSIGNED_LONGS_EQUAL(ab::value_range, r.write(0, co::od::tpdo_communication, 1, co::kPdoCobIdInvalid | 1u << 29 | 0x181, 4));
+  // Nor can a PDO take a restricted identifier (CiA 301 7.3.5), not even while disabled: NMT, the
+  // SDO channels, heartbeats; a free one is taken.
+  for (std::uint32_t id : {0x000u, 0x07Fu, 0x101u, 0x180u, 0x581u, 0x601u + r.node(0), 0x6E0u, 0x701u, 0x7FFu})
+    UNSIGNED_LONGS_EQUAL(ab::value_range, r.write(0, co::od::rpdo_communication, 1, co::kPdoCobIdInvalid | id, 4));
+  UNSIGNED_LONGS_EQUAL(0, r.write(0, co::od::rpdo_communication, 1, co::kPdoCobIdInvalid | 0x080u, 4));
+  UNSIGNED_LONGS_EQUAL(0, r.write(0, co::od::rpdo_communication, 1, co::kPdoCobIdInvalid | 0x6DFu, 4));
+  UNSIGNED_LONGS_EQUAL(0, r.write(0, co::od::rpdo_communication, 1, 0x200u + r.node(0), 4));
   // The mapping of a valid PDO cannot change.
   UNSIGNED_LONGS_EQUAL(ab::device_state, r.write(0, co::od::tpdo_mapping, 0, 0, 1));
   UNSIGNED_LONGS_EQUAL(ab::device_state, r.write(0, co::od::tpdo_mapping, 1, co::map_entry(0x6041, 0, 16), 4));
@@ -467,7 +474,8 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
   UNSIGNED_LONGS_EQUAL(3, r.value_of(0, co::od::tpdo_mapping, 0));
   CHECK(r.drive(0).state() == cia::State::switch_on_disabled);
   UNSIGNED_LONGS_EQUAL(0, r.drive(0).counters().faults_injected);
-  UNSIGNED_LONGS_EQUAL(35, r.emulator.counters().sdo_aborts);  // every abort above, the 5 short requests too
+  UNSIGNED_LONGS_EQUAL(0x201, r.value_of(0, co::od::rpdo_communication, 1));  // valid again, as it was
+  UNSIGNED_LONGS_EQUAL(44, r.emulator.counters().sdo_aborts);  // every abort above, the 5 short requests too
 }
 
 TEST(EmulatedDrive, RejectedMappingsAbortAndLeaveTheMappingAsItWas) {

@@ -31,6 +31,14 @@ constexpr std::uint8_t node_of(Function f, std::uint32_t id) {
   return (id > base && id <= base + kMaxNodeId) ? static_cast<std::uint8_t>(id - base) : 0;
 }
 
+// CiA 301 (v4.2, 7.3.5, table "restricted CAN-IDs"): identifiers no
+// configurable object (PDO, SYNC, EMCY, TIME) may take, because NMT, the
+// default SDO channels, NMT error control and LSS use them or are reserved.
+constexpr bool restricted_cob_id(std::uint32_t id) {
+  return id <= 0x07F || (id >= 0x101 && id <= 0x180) || (id >= 0x581 && id <= 0x5FF) ||
+         (id >= 0x601 && id <= 0x67F) || (id >= 0x6E0 && id <= 0x6FF) || (id >= 0x701 && id <= 0x7FF);
+}
+
 // ---- NMT (CiA 301, 7.2.8.3.1) -------------------------------------------
 enum class NmtCommand : std::uint8_t {
   start = 0x01, stop = 0x02, enter_pre_operational = 0x80, reset_node = 0x81, reset_communication = 0x82,
