@@ -245,6 +245,59 @@ TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSa
   CHECK(can.running_cycles < 801u);
 }
 
+TEST(MasterWithEmulator, ADriveWhoseHeartbeatIsLostIsNotWaitedForInCollect) {
+  // Drive 2 goes silent at cycle 50. Until its heartbeat times out (250 ms),
+  // each collect waits its whole deadline for it; from then on the live
+  // drives' samples end the wait, and the result is still a timeout (drive 2
+  // is not valid), so the control task's missed-sample count goes on.
+  Rig rig;
+  sim::FaultSpec f;
+  f.joint = 2;
+  f.kind = sim::FaultSpec::Kind::silence;
+  f.start_cycle = 50;
+  CHECK(rig.emulator.schedule_fault(f));
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  master.request(hal::DriveRequest::enable);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const hal::TimeNs deadline = 20 * kNsPerMs;
+  int complete = 0, waited_full = 0, not_waited = 0;
+  for (int k = 0; k < 120; ++k) {
+    const bool lost = master.drive(2).heartbeat_lost;  // as poll() left it last cycle
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    const hal::BusResult r = master.collect(t + deadline);
+    const hal::TimeNs waited = rig.can.now() - t;
+    master.write(zero);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+    if (r == hal::BusResult::ok) {
+      CHECK(waited < kNsPerMs);
+      ++complete;
+      continue;
+    }
+    CHECK(r == hal::BusResult::timeout);
+    CHECK_FALSE(master.valid(2));
+    CHECK(master.valid(0) && master.valid(1));
+    if (!lost) {
+      CHECK(waited >= deadline);
+      ++waited_full;
+    } else {
+      CHECK(waited < kNsPerMs);
+      ++not_waited;
+    }
+  }
+  // Silent from the emulator's cycle 50; its last heartbeat 0-50 ms before
+  // that, so the 250 ms consumer time runs out after 200-250 ms: 10-12 cycles
+  // of 21 ms (deadline + the period), then no more waiting.
+  CHECK(complete >= 48 && complete <= 50);
+  CHECK(waited_full >= 9 && waited_full <= 13);
+  CHECK_EQUAL(120 - complete - waited_full, not_waited);
+  CHECK_EQUAL(1u, master.stats().heartbeat_timeouts);
+  CHECK(master.drives().link_lost);
+}
+
 TEST(MasterWithEmulator, TheCyclicExchangeDoesNotAllocate) {
   Rig rig;
   hal::CanIface* buses[1] = {rig.fw};

@@ -149,9 +149,10 @@ def dead_drive(c, case, kind, emulator, firmware):
     """A drive that stops answering for good, from cycle DEAD_AT + 1 on.
 
     The stop can then only end by the stop timeout (on the loop's clock: one lock-step cycle per ms),
-    and every one of those cycles waits the whole collect timeout for the dead drive: with the
-    defaults (2 s, 250 ms) that is 8 minutes. So these runs use --collect-timeout-ms DEAD_COLLECT_MS
-    (15 ms) and --stop-timeout-ms DEAD_STOP_MS (400 ms: 400 cycles, about 6 s here; the live drives'
+    and until the master's consumer time for the dead drive's heartbeat (1.5 s of wall time in
+    lock-step) runs out, every one of those cycles waits the whole collect timeout for it; after that
+    the master no longer waits for it. These runs use --collect-timeout-ms DEAD_COLLECT_MS (15 ms)
+    and --stop-timeout-ms DEAD_STOP_MS (400 ms: 400 cycles, a few seconds here; the live drives'
     quick-stop ramps take 10-20 cycles, and the drives' own RPDO (1 s) and heartbeat (1.5 s)
     deadlines, on the guest's wall clock, still pass within it). A slow guest then misses samples of
     live drives now and then, and a late TPDO leaves the master's view of a drive a cycle behind, which stretches the enable sequence
@@ -196,7 +197,8 @@ def dead_drive(c, case, kind, emulator, firmware):
         c.expect(s is not None, "drive %d reports switch_on_disabled" % n,
                  "SYNC %d, %d cycles after the quick stop" % (s[1], s[1] - qs[1]) if s else "never")
     m = re.search(r"after (\d+) running cycles, (\d+) ticks", fw.text)
-    c.note("the firmware sent %d SYNCs after the quick stop, each cycle waiting %d ms for drive 3; run %.1f s; "
+    c.note("the firmware sent %d SYNCs after the quick stop, each cycle waiting up to %d ms for drive 3 until its "
+           "heartbeat was lost; run %.1f s; "
            "loop ticks %s" % (tl.syncs - qs[1], DEAD_COLLECT_MS, fw.t_end - fw.t_start, m.group(2) if m else "?"))
     c.within("SYNCs from the quick stop to the end (stop timeout: %d cycles)" % DEAD_STOP_MS, tl.syncs - qs[1],
              DEAD_STOP_MS, DEAD_STOP_MS + 10)

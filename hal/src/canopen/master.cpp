@@ -252,7 +252,10 @@ void CanOpenMaster::drain(TimeNs deadline, int bus, bool until_complete) {
   CanFrame f;
   bool first = true;
   for (;;) {
-    if (until_complete && bus_complete(bus)) return;
+    // A drive whose heartbeat is lost is not waited for: its samples are
+    // missing this cycle either way, and waiting the whole deadline every
+    // cycle for it would stretch the stop that follows.
+    if (until_complete && bus_complete(bus, true)) return;
     // Only the first receive waits (or every one, while the cycle's frames are incomplete).
     const TimeNs d = (first || until_complete) ? deadline : iface.now();
     const CanResult r = iface.receive(f, d);
@@ -373,10 +376,12 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
     ++stats_.unexpected_frames;
 }
 
-bool CanOpenMaster::bus_complete(int bus) const {
-  for (int d = 0; d < config_.drives; ++d)
-    if (config_.channel[static_cast<std::size_t>(d)].bus == bus && fresh_[static_cast<std::size_t>(d)] != need_)
-      return false;
+bool CanOpenMaster::bus_complete(int bus, bool skip_lost) const {
+  for (int d = 0; d < config_.drives; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    if (config_.channel[i].bus != bus || fresh_[i] == need_) continue;
+    if (!(skip_lost && views_[i].heartbeat_lost)) return false;
+  }
   return true;
 }
 
@@ -398,7 +403,7 @@ BusResult CanOpenMaster::collect(TimeNs deadline) {
   bool complete = true;
   for (int b = 0; b < config_.buses; ++b) {
     drain(deadline, b, true);
-    complete = complete && bus_complete(b);
+    complete = complete && bus_complete(b, false);
   }
   if (bus_off_) return BusResult::fault;
   if (!complete) {

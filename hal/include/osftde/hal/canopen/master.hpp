@@ -91,7 +91,8 @@ class CanOpenMaster {
   DriveSummary drives() const;
   void sync(TimeNs release);
   // Collects this cycle's TPDOs. Returns ok (all in), timeout (some missing by
-  // the deadline; per-drive validity says which), fault (a bus is off).
+  // the deadline, or from a drive whose heartbeat is lost, which is not waited
+  // for; per-drive validity says which), fault (a bus is off).
   BusResult collect(TimeNs deadline);
   // One RPDO per drive: the controlword toward the requested state and the
   // target torque (SI joint torque, converted and saturated by the joint map).
@@ -135,7 +136,8 @@ class CanOpenMaster {
   void dispatch(const CanFrame& f, int bus);
   bool send(int bus, const CanFrame& f, TimeNs deadline);
   int drive_of(int bus, std::uint8_t node) const;
-  bool bus_complete(int bus) const;
+  // Every drive of `bus` has sent this cycle's TPDOs (skip_lost: or lost its heartbeat).
+  bool bus_complete(int bus, bool skip_lost) const;
   void issue_sdo(int d, TimeNs now);
 
   std::array<CanIface*, kMaxBuses> ifaces_{};
