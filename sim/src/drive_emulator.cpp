@@ -76,6 +76,7 @@ const char* to_string(FaultSpec::Kind k) {
     case FaultSpec::Kind::delay: return "delay";
     case FaultSpec::Kind::bad_dlc: return "bad-dlc";
     case FaultSpec::Kind::unknown_cob: return "unknown-cob";
+    case FaultSpec::Kind::mode_refused: return "mode-refused";
   }
   return "?";
 }
@@ -98,7 +99,7 @@ bool parse_fault_spec(const char* text, FaultSpec& out) {
   const std::size_t len = static_cast<std::size_t>(name_end - p);
   static const FaultSpec::Kind kinds[] = {FaultSpec::Kind::fault, FaultSpec::Kind::silence, FaultSpec::Kind::bus_off,
                                           FaultSpec::Kind::drop,  FaultSpec::Kind::delay,   FaultSpec::Kind::bad_dlc,
-                                          FaultSpec::Kind::unknown_cob};
+                                          FaultSpec::Kind::unknown_cob, FaultSpec::Kind::mode_refused};
   bool known = false;
   for (FaultSpec::Kind k : kinds) {
     const char* name = to_string(k);
@@ -236,6 +237,7 @@ void DriveEmulator::apply_scheduled_faults() {
         case FaultSpec::Kind::delay: d.set_tpdo_delay(static_cast<int>(x.spec.value)); break;
         case FaultSpec::Kind::bad_dlc: d.set_tpdo_wrong_dlc(true); break;
         case FaultSpec::Kind::unknown_cob: d.set_unknown_cob_id(true); break;
+        case FaultSpec::Kind::mode_refused: d.set_mode_refused(true); break;
       }
     }
     if (x.started && !x.ended && x.spec.end_cycle > 0 && counters_.cycles >= x.spec.end_cycle) {
@@ -248,6 +250,7 @@ void DriveEmulator::apply_scheduled_faults() {
         case FaultSpec::Kind::delay: d.set_tpdo_delay(0); break;
         case FaultSpec::Kind::bad_dlc: d.set_tpdo_wrong_dlc(false); break;
         case FaultSpec::Kind::unknown_cob: d.set_unknown_cob_id(false); break;
+        case FaultSpec::Kind::mode_refused: d.set_mode_refused(false); break;
       }
     }
   }

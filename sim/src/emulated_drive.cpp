@@ -572,6 +572,7 @@ std::uint32_t EmulatedDrive::sdo_download(std::uint16_t index, std::uint8_t sub,
   const std::uint32_t code = check_value(s, v);
   if (code != 0) return code;
 
+  if (s == s_mode_ && mode_refused_) return 0;  // fault injection: acknowledged, not taken
   set(s, v);
   if (index == kFaultInjectionObject) {
     ++counters_.faults_injected;

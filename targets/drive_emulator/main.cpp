@@ -67,7 +67,8 @@ void usage() {
                "usage: drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N] [--node-base 1] [--split N]\n"
                "                      [--period 0.001] [--initial q0,q1,...deg] [--fault JOINT:KIND[=VALUE][@START[-END]] ...]\n"
                "                      [--seed N] [--max-syncs N] [--rpdo-delay 0|1] [--quiet]\n"
-               "  fault kinds: fault[=code] silence bus-off drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob\n");
+               "  fault kinds: fault[=code] silence bus-off drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob\n"
+               "               mode-refused (0x6060 answered, not taken: the master refuses it after NMT start)\n");
 }
 
 // Splits "a,b,c" into at most `max` numbers; false on anything else.

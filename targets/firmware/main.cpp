@@ -384,9 +384,12 @@ int main(int argc, char** argv) {
   bo.report = opt.realtime ? stdout : nullptr;
   const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo) : run_figure_eight(opt, master, map, bo);
 
-  // Shut down: the drives were quick-stopped by the loop; back to pre-operational.
-  master.request(hal::DriveRequest::disable);
-  master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
+  // Shut down: the loop quick-stopped the drives (or disabled them after a
+  // stop timeout); every drive to switch on disabled by write + SYNC, then
+  // NMT pre-operational. Normally one cycle; half a second at most.
+  const auto down = master.shut_down(master.now() + 500 * hal::kNsPerMs);
+  std::printf("shutdown: %s after %d SYNC cycle(s), then NMT pre-operational\n",
+              down.disabled ? "every live drive switch on disabled or fault" : "NOT every drive disabled", down.cycles);
 
   std::printf("bring-up %s%s; run ended in %s (stop reason %s) after %llu running cycles, %llu ticks\n",
               master.error() == hal::canopen::MasterError::none ? "ok" : "FAILED: ",

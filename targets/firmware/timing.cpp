@@ -57,6 +57,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
     release += period;
     clock.sleep_until(release);
     master.poll(clock.now());
+    master.sync(clock.now());  // from NMT start on: the drives' first cycles, before 0x6061 is read back
     b = master.bring_up(clock.now());
   }
   if (b != hal::BringUp::done) {
@@ -115,8 +116,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
     }
     if (master.drives().all_stopped || ++stop_cycles > 5000) break;
   }
-  master.request(hal::DriveRequest::disable);
-  master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
+  master.shut_down(master.now() + 500 * hal::kNsPerMs);
 
   double worst_utilisation = 0.0;
   for (int i = 0; i < config.buses; ++i)

@@ -63,11 +63,12 @@ struct Rig {
     emulator.power_on();
   }
 
-  // Bring-up to done, polling as the loop would (once per tick).
+  // Bring-up to done, polling as the loop would (once per tick, after the tick's SYNC).
   hal::BringUp bring_up(hal::canopen::CanOpenMaster& m, int max_ticks = 5000) {
     hal::BringUp b = hal::BringUp::in_progress;
     for (int t = 0; t < max_ticks && b == hal::BringUp::in_progress; ++t) {
       m.poll(can.now());
+      m.sync(can.now());
       b = m.bring_up(can.now());
       can.advance(kNsPerMs / 4);
     }
@@ -164,6 +165,52 @@ TEST(MasterWithEmulator, BringUpFailsClearlyWhenADriveIsMissing) {
   CHECK(rig.bring_up(master) == hal::BringUp::failed);
   CHECK(master.error() == hal::canopen::MasterError::no_boot_up);
   STRCMP_CONTAINS("drive 3 (bus 0, node 4): no boot-up message", master.error_text());
+}
+
+TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAWrongMode) {
+  // A good drive: 0x6061 = 10 after its first SYNC cycle in operational, then done.
+  {
+    Rig rig;
+    hal::CanIface* buses[1] = {rig.fw};
+    hal::canopen::CanOpenMaster master(buses, rig.mc);
+    CHECK(rig.bring_up(master) == hal::BringUp::done);
+    for (int i = 0; i < 3; ++i) {
+      std::uint32_t v = 0;
+      CHECK(rig.emulator.drive(i).read_object(0x6061, 0, v));
+      CHECK_EQUAL(10u, v);
+      CHECK(master.drive(i).configured);
+    }
+    CHECK(rig.emulator.counters().cycles >= 1u);  // it was read after a SYNC
+  }
+  // Drive 2 answers the 0x6060 write but stays in its old mode (0, none).
+  Rig rig;
+  sim::FaultSpec f;
+  f.joint = 1;
+  f.kind = sim::FaultSpec::Kind::mode_refused;
+  CHECK(rig.emulator.schedule_fault(f));
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::failed);
+  CHECK(master.error() == hal::canopen::MasterError::mismatch);
+  STRCMP_CONTAINS("drive 1 (bus 0, node 2): 0x6061:00 (mode display) is 0 after NMT start, not 10", master.error_text());
+  // Nothing was enabled: every drive still switch on disabled.
+  for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).state() == hal::cia402::State::switch_on_disabled);
+}
+
+TEST(MasterWithEmulator, BringUpFailsClearlyWhenAStartedDriveSendsNoTpdo) {
+  // Drive 3 answers every SDO and takes NMT start, but every TPDO of it is lost.
+  Rig rig;
+  sim::FaultSpec f;
+  f.joint = 2;
+  f.kind = sim::FaultSpec::Kind::drop;
+  f.value = 1.0;
+  CHECK(rig.emulator.schedule_fault(f));
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  CHECK(rig.bring_up(master) == hal::BringUp::failed);
+  STRCMP_EQUAL("no_tpdo", hal::canopen::to_string(master.error()));
+  STRCMP_CONTAINS("drive 2 (bus 0, node 3): no TPDO after NMT start and SYNC", master.error_text());
+  CHECK(rig.emulator.drive(2).nmt_state() == hal::canopen::NmtState::operational);
 }
 
 TEST(MasterWithEmulator, PaperScenarioOverTheBusEqualsTheInProcessRunThroughTheJointMap) {
@@ -296,6 +343,80 @@ TEST(MasterWithEmulator, ADriveWhoseHeartbeatIsLostIsNotWaitedForInCollect) {
   CHECK_EQUAL(120 - complete - waited_full, not_waited);
   CHECK_EQUAL(1u, master.stats().heartbeat_timeouts);
   CHECK(master.drives().link_lost);
+}
+
+// Drives enabled, then asked to quick-stop with option 6 (ramp, then stay in
+// quick stop active): the state a stop timeout leaves them in.
+static void run_into_quick_stop(Rig& rig, hal::canopen::CanOpenMaster& master) {
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  auto cycle = [&] {
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    master.collect(t + 5 * kNsPerMs);
+    master.write(zero);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+  };
+  master.request(hal::DriveRequest::enable);
+  for (int k = 0; k < 10; ++k) cycle();
+  CHECK(master.drives().all_enabled);
+  master.request(hal::DriveRequest::quick_stop);
+  for (int k = 0; k < 10; ++k) cycle();
+  for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).state() == hal::cia402::State::quick_stop_active);
+}
+
+TEST(MasterWithEmulator, ShutDownDisablesDrivesLeftInQuickStopBeforeNmtPreOperational) {
+  // Without the disable cycle (what the firmware did before): NMT
+  // pre-operational leaves the drives in quick stop active.
+  {
+    Rig rig;
+    rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
+    hal::CanIface* buses[1] = {rig.fw};
+    hal::canopen::CanOpenMaster master(buses, rig.mc);
+    run_into_quick_stop(rig, master);
+    master.request(hal::DriveRequest::disable);
+    master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
+    rig.emulator.service(rig.can.now() + kNsPerMs);
+    for (int i = 0; i < 3; ++i) {
+      CHECK(rig.emulator.drive(i).nmt_state() == hal::canopen::NmtState::pre_operational);
+      CHECK(rig.emulator.drive(i).state() == hal::cia402::State::quick_stop_active);
+    }
+  }
+  Rig rig;
+  rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  run_into_quick_stop(rig, master);
+  const auto down = master.shut_down(rig.can.now() + 100 * kNsPerMs);
+  rig.emulator.service(rig.can.now() + kNsPerMs);
+  CHECK(down.disabled);
+  CHECK_EQUAL(1, down.cycles);  // disable voltage at one SYNC: transition 12
+  for (int i = 0; i < 3; ++i) {
+    CHECK(rig.emulator.drive(i).state() == hal::cia402::State::switch_on_disabled);
+    CHECK(rig.emulator.drive(i).brake_engaged());
+    CHECK(rig.emulator.drive(i).nmt_state() == hal::canopen::NmtState::pre_operational);
+  }
+}
+
+TEST(MasterWithEmulator, ShutDownEndsAtItsDeadlineWhenADriveDoesNotDisable) {
+  // Drive 2's TPDOs are lost from the quick stop on, so it never reports the
+  // disable (its heartbeat is not lost): the shutdown waits for it until its
+  // deadline, then NMT anyway.
+  Rig rig;
+  rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
+  hal::CanIface* buses[1] = {rig.fw};
+  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  run_into_quick_stop(rig, master);
+  rig.emulator.drive(1).set_tpdo_drop(1.0, 1);
+  const hal::TimeNs t0 = rig.can.now();
+  const auto down = master.shut_down(t0 + 20 * kNsPerMs);
+  rig.emulator.service(rig.can.now() + kNsPerMs);
+  CHECK_FALSE(down.disabled);
+  CHECK_EQUAL(1, down.cycles);
+  CHECK(rig.can.now() - t0 >= 20 * kNsPerMs && rig.can.now() - t0 <= 22 * kNsPerMs);
+  for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).nmt_state() == hal::canopen::NmtState::pre_operational);
+  CHECK(rig.emulator.drive(1).state() == hal::cia402::State::switch_on_disabled);  // it did disable
 }
 
 TEST(MasterWithEmulator, TheCyclicExchangeDoesNotAllocate) {

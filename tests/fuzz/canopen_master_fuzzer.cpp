@@ -1,7 +1,7 @@
 // libFuzzer target: the CANopen master's frame handling
 // (hal/canopen/master.hpp, CanOpenMaster) over fake CAN interfaces whose
-// receive() returns the fuzzer's frames: bring_up, then sync / collect /
-// write each cycle and poll every few cycles, on virtual time.
+// receive() returns the fuzzer's frames: each cycle sync and bring_up, once
+// that is done collect and write, and poll every few cycles, on virtual time.
 //
 // Input (fuzz_frames.hpp records):
 //   record 0 is the configuration, not a frame:
@@ -253,6 +253,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (std::size_t cycle = 0; cycle < max_cycles; ++cycle) {
     const std::size_t before = feed.next;
     const TimeNs t = feed.now;
+    // As the control task: SYNC first (a no-op until NMT start), then the bring-up step.
+    master.sync(t);
     const BringUp b = master.bring_up(t);
     if (b == BringUp::done) {
       DriveRequest r = DriveRequest::enable;
@@ -260,7 +262,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (quick_stop_at != 0 && disable_after != 0 && done_cycles >= quick_stop_at + disable_after)
         r = DriveRequest::disable;
       master.request(r);
-      master.sync(t);
       const BusResult cr = master.collect(t + config.period / 2);
       FUZZ_CHECK(static_cast<int>(cr) <= static_cast<int>(BusResult::fault));
       const BusResult wr = master.write(torques);

@@ -160,6 +160,16 @@ def master_session(lean=True, two_buses=False, cycles=12, quick_stop_at=0, disab
                 w, index, sub, size, value = steps[n - 1][k]
                 out.append(sdo_download_response(n, index, sub) if w else sdo_upload_response(n, index, sub, value, size))
             out.append(end_of_batch())
+    # NMT start went out; the next tick's sync() sends one SYNC (no drain) and the bring-up's drain
+    # has each drive's TPDOs of it, after which the master reads 0x6061 back. The tick after: no
+    # SYNC (every drive has answered), the bring-up's drain has the answers (10, cyclic synchronous
+    # torque): done; that tick's collect has no SYNC to wait for.
+    for group in buses:
+        for n in group:
+            out += [tpdo1(n, SW["switch_on_disabled"], 1000 * n, None if lean else 50, ctl=0), tpdo2(n, -300)]
+        out.append(end_of_batch())
+    for group in buses:
+        out += [sdo_upload_response(n, 0x6061, 0, 10, 1) for n in group] + [end_of_batch()]
     # The cyclic exchange: per cycle, the SYNC drain finds nothing, then each drive's TPDOs.
     states = ["switch_on_disabled", "ready", "switched_on"] + ["enabled"] * (cycles - 3)
     if quick_stop_at:

@@ -377,19 +377,19 @@ class Timeline:
         per cycle: "missing" = the (node, "TPDO1"|"TPDO2") not in before the RPDO (surely missed),
         "missing_by_deadline" = those not in by SYNC + collect_timeout (missed unless the deadline was
         later than that), "extra" = surplus TPDOs (late ones of earlier cycles) in the window. SYNCs
-        before `first_sync` are not the firmware's."""
+        before `first_sync` are not the firmware's. A SYNC after which the master writes no RPDO before
+        the next SYNC (or the end) is not a collect of its loop: the one of bring-up (the drives'
+        first cycle, before 0x6061 is read back) and the last one of its shutdown."""
         want = [(n, p) for n in nodes for p in ("TPDO1", "TPDO2")]
         out, k, seen, by_deadline, extra, collecting, t_sync = {}, 0, set(), set(), 0, False, 0.0
 
-        def close():
+        def close():  # at the cycle's first RPDO
             if k >= first_sync:
                 out[k] = {"missing": [w for w in want if w not in seen],
                           "missing_by_deadline": [w for w in want if w not in by_deadline], "extra": extra}
 
         for t, kk, can_id, d in self.frames:
             if can_id == SYNC:
-                if collecting:
-                    close()
                 k, seen, by_deadline, extra, collecting, t_sync = kk, set(), set(), 0, True, t
             elif collecting and RPDO1 < can_id <= RPDO1 + 0x7F:
                 close()
@@ -403,8 +403,6 @@ class Timeline:
                     seen.add((n, pdo))
                     if collect_timeout is None or t <= t_sync + collect_timeout:
                         by_deadline.add((n, pdo))
-        if collecting:
-            close()
         return out
 
     def sync_of_rpdo_after(self, t):

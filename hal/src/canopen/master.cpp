@@ -18,6 +18,7 @@ const char* to_string(MasterError e) {
     case MasterError::sdo_abort: return "sdo_abort";
     case MasterError::wrong_device: return "wrong_device";
     case MasterError::mismatch: return "mismatch";
+    case MasterError::no_tpdo: return "no_tpdo";
     case MasterError::send_failed: return "send_failed";
   }
   return "?";
@@ -153,6 +154,10 @@ void CanOpenMaster::build_steps() {
   pdo(od::rpdo_communication, od::rpdo_mapping, Function::rpdo1, kRpdo1, true);
   pdo(od::tpdo_communication, od::tpdo_mapping, Function::tpdo1, tpdo1_, false);
   pdo(od::tpdo_communication + 1, od::tpdo_mapping + 1, Function::tpdo2, kTpdo2, false);
+  // After NMT start and the drive's first SYNC cycle (a drive may switch
+  // modes only there): the mode it runs, 0x6061, must be the one written.
+  start_step_ = n;
+  add(false, od::modes_of_operation_display, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque), 7);
   step_count_ = n;
 }
 
@@ -221,25 +226,34 @@ BringUp CanOpenMaster::bring_up(TimeNs) {
         }
     }
   }
-  if (phase_ == Phase::configuring) {
+  if (phase_ == Phase::configuring || phase_ == Phase::starting) {
+    const bool starting = phase_ == Phase::starting;
+    const int last = starting ? step_count_ : start_step_;
     bool all = true;
     for (int d = 0; d < config_.drives; ++d) {
       const auto i = static_cast<std::size_t>(d);
-      if (step_[i] >= step_count_) continue;
+      if (step_[i] >= last) continue;
       all = false;
+      // Started: the checks after the drive's first TPDO (its first SYNC cycle in operational).
+      if (starting && !sdo_pending_[i] && started_[i]) issue_sdo(d, t1);
       if (sdo_pending_[i] && t1 > sdo_deadline_[i]) {
         char what[64];
         std::snprintf(what, sizeof what, "no SDO answer for 0x%04X:%02X",
                       steps_[static_cast<std::size_t>(step_[i])].index, steps_[static_cast<std::size_t>(step_[i])].sub);
         fail(MasterError::sdo_timeout, d, what);
+      } else if (starting && !started_[i] && t1 > phase_deadline_) {
+        fail(MasterError::no_tpdo, d, "no TPDO after NMT start and SYNC");
       }
     }
     if (all && phase_ == Phase::configuring) {
       for (int d = 0; d < config_.drives; ++d) {
         const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
-        views_[static_cast<std::size_t>(d)].configured = true;
         send(c.bus, encode_nmt({NmtCommand::start, c.node}), t1 + config_.period);
       }
+      phase_ = Phase::starting;
+      phase_deadline_ = t1 + config_.sdo_timeout;
+    } else if (all && phase_ == Phase::starting) {
+      for (int d = 0; d < config_.drives; ++d) views_[static_cast<std::size_t>(d)].configured = true;
       phase_ = Phase::done;
     }
   }
@@ -282,6 +296,7 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
       ++stats_.malformed_frames;
       return;
     }
+    if (phase_ == Phase::starting && first_pdo) started_[i] = true;
     if (first_pdo) {
       v.statusword = static_cast<std::uint16_t>(values[0]);
       v.state = cia402::decode_statusword(v.statusword);
@@ -326,7 +341,7 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
   SdoMessage m;
   if (decode_sdo(f, true, m, node)) {
     const int d = drive_of(bus, node);
-    if (d < 0 || phase_ != Phase::configuring) {
+    if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
       ++stats_.unexpected_frames;
       return;
     }
@@ -358,6 +373,13 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
       if (s.check == 2) ok = (m.value & s.value) == s.value;
       if (s.check == 3) ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
       if (s.check == 4) ok = m.value == (expected = c.counts_per_turn);
+      if (s.check == 7) ok = as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
+      if (!ok && s.check == 7) {
+        std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
+                      s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
+        fail(MasterError::mismatch, d, what);
+        return;
+      }
       if (!ok) {
         std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
                       static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
@@ -366,7 +388,9 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
       }
     }
     sdo_pending_[i] = false;
-    if (++step_[i] < step_count_) issue_sdo(d, now());
+    // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
+    ++step_[i];
+    if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
     return;
   }
   if (node_of(Function::tpdo1, f.id) || node_of(Function::heartbeat, f.id) || node_of(Function::emcy, f.id) ||
@@ -386,6 +410,20 @@ bool CanOpenMaster::bus_complete(int bus, bool skip_lost) const {
 }
 
 void CanOpenMaster::sync(TimeNs) {
+  if (phase_ == Phase::starting) {
+    // One SYNC for the drives' first cycle in operational, before the mode
+    // display is read; again every 10 periods while a drive has not answered
+    // it. Not one per tick: nothing waits for the TPDOs here, and drives
+    // slower than the ticks would fall behind by a SYNC each tick.
+    const TimeNs t = now();
+    bool all = true;
+    for (int d = 0; d < config_.drives; ++d) all = all && started_[static_cast<std::size_t>(d)];
+    if (all || (start_syncs_ > 0 && t - last_start_sync_ < 10 * config_.period)) return;
+    for (int b = 0; b < config_.buses; ++b) send(b, encode_sync(), t + config_.period / 2);
+    ++start_syncs_;
+    last_start_sync_ = t;
+    return;
+  }
   if (phase_ != Phase::done) return;
   const TimeNs t = now();
   // Late frames of the last cycle first, so they are not taken for this one's.
@@ -484,6 +522,34 @@ DriveSummary CanOpenMaster::drives() const {
   }
   s.link_lost = s.link_lost || bus_off_;
   return s;
+}
+
+CanOpenMaster::ShutDown CanOpenMaster::shut_down(TimeNs deadline) {
+  ShutDown r;
+  request_ = DriveRequest::disable;
+  const std::array<double, kMaxDrives> zero{};
+  while (phase_ == Phase::done && !bus_off_) {
+    const TimeNs t = now();
+    write(zero.data());  // controlword toward switch on disabled, zero torque
+    sync(t);             // ... applied at this SYNC
+    // Their TPDOs (not a collect of the loop: not in stats().reads / timeouts).
+    for (int b = 0; b < config_.buses; ++b) drain(deadline, b, true);
+    synced_ = false;
+    ++r.cycles;
+    r.disabled = true;
+    for (int d = 0; d < config_.drives; ++d) {
+      const DriveView& v = views_[static_cast<std::size_t>(d)];
+      r.disabled = r.disabled && (v.heartbeat_lost || v.state == cia402::State::switch_on_disabled ||
+                                  v.state == cia402::State::fault);
+    }
+    if (r.disabled || now() >= deadline) break;
+    // The rest of the period (one controlword step per SYNC, as in the loop).
+    const TimeNs next = t + config_.period;
+    while (now() < next && !bus_off_)
+      for (int b = 0; b < config_.buses; ++b) drain(next, b, false);
+  }
+  nmt_all(NmtCommand::enter_pre_operational);
+  return r;
 }
 
 void CanOpenMaster::nmt_all(NmtCommand c) {

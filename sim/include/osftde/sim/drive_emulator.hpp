@@ -175,7 +175,7 @@ struct DriveEmulatorOptions {
 
 // A fault to inject at a SYNC cycle (command line: --fault, see parse_fault_spec).
 struct FaultSpec {
-  enum class Kind : std::uint8_t { fault, silence, bus_off, drop, delay, bad_dlc, unknown_cob };
+  enum class Kind : std::uint8_t { fault, silence, bus_off, drop, delay, bad_dlc, unknown_cob, mode_refused };
   int joint = 0;                 // 0-based
   Kind kind = Kind::fault;
   double value = 0.0;            // fault: EMCY code; drop: fraction; delay: cycles
@@ -186,7 +186,8 @@ struct FaultSpec {
 const char* to_string(FaultSpec::Kind k);
 // "JOINT:KIND[=VALUE][@START[-END]]", JOINT 1-based; KIND fault[=code]
 // (default 0x2310), silence, bus-off, drop=FRACTION[,SEED], delay=CYCLES,
-// bad-dlc, unknown-cob; START/END in SYNC cycles. E.g. "2:fault=0x2310@500",
+// bad-dlc, unknown-cob, mode-refused (0x6060 written and answered but not
+// taken: the drive stays in its old mode); START/END in SYNC cycles. E.g. "2:fault=0x2310@500",
 // "1:drop=0.1,7@0-1000", "3:silence@200-400". False on a malformed spec.
 bool parse_fault_spec(const char* text, FaultSpec& out);
 

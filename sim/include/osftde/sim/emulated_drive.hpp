@@ -212,6 +212,9 @@ class EmulatedDrive {
   // Malformed frames: every TPDO one byte short; a frame on an unconfigured COB-ID (0x380 + node) each SYNC.
   void set_tpdo_wrong_dlc(bool on) { tpdo_wrong_dlc_ = on; }
   void set_unknown_cob_id(bool on) { unknown_cob_id_ = on; }
+  // 0x6060 writes are answered but not taken (a drive held in another mode, e.g.
+  // by its own configuration): the mode, and so 0x6061, stay as they were.
+  void set_mode_refused(bool on) { mode_refused_ = on; }
   bool silent() const { return silent_; }
   bool bus_off() const { return bus_off_; }
 
@@ -291,7 +294,7 @@ class EmulatedDrive {
   hal::TimeNs rpdo_last_ = 0;
 
   // Fault injection.
-  bool silent_ = false, bus_off_ = false, tpdo_wrong_dlc_ = false, unknown_cob_id_ = false;
+  bool silent_ = false, bus_off_ = false, tpdo_wrong_dlc_ = false, unknown_cob_id_ = false, mode_refused_ = false;
   double drop_fraction_ = 0.0;
   std::uint32_t rng_ = 0x9E3779B9u;
   int tpdo_delay_ = 0;

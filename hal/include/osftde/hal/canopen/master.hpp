@@ -8,8 +8,12 @@
 // mode 0x6060 = 10, the interpolation period 0x60C2, the reactions 0x6007 and
 // 0x605A, the heartbeats 0x1016/0x1017, the PDO mappings by the CiA 301
 // procedure (disable, sub0 = 0, entries, sub0 = n, enable) with transmission
-// type 1 and the RPDO deadline 0x1400:5; then NMT start. (0x6061, the mode
-// display, is not read back: a drive may switch modes only at a SYNC.)
+// type 1 and the RPDO deadline 0x1400:5; then NMT start, one SYNC (sync()
+// sends it, and again every 10 periods while a drive has not answered), and
+// once a drive has answered it with its TPDO1, 0x6061 (the mode display) is
+// read back and must be 10: a drive may switch modes only at a SYNC, so it is
+// checked there, before any enable. The cyclic SYNCs start with the tick after
+// bring-up is done.
 // The CiA 402 enable sequence follows through the RPDO controlword, one step
 // per SYNC (next_controlword).
 //
@@ -60,7 +64,8 @@ struct MasterConfig {
 };
 
 enum class MasterError : std::uint8_t {
-  none = 0, invalid_config, bus_overload, no_boot_up, sdo_timeout, sdo_abort, wrong_device, mismatch, send_failed,
+  none = 0, invalid_config, bus_overload, no_boot_up, sdo_timeout, sdo_abort, wrong_device, mismatch, no_tpdo,
+  send_failed,
 };
 const char* to_string(MasterError e);
 
@@ -118,15 +123,31 @@ class CanOpenMaster {
   // The NMT command to every drive (e.g. stop at shutdown); sent at once.
   void nmt_all(NmtCommand c);
 
+  // After the control loop: every drive to switch on disabled (torque off,
+  // the brake on), then NMT pre-operational to all. A drive applies an RPDO
+  // only at the next SYNC, so the disable goes out as write + SYNC, then the
+  // TPDOs are awaited (until every drive whose heartbeat is not lost has sent
+  // them, at most until `deadline`, the bus's clock); again one period later
+  // while a drive that answered is not yet switch on disabled (or fault),
+  // until `deadline` or a bus is off. Without it a drive that was still in quick stop
+  // active (a stop timeout; quick-stop options 5..8) would only get the NMT
+  // command, which does not change its CiA 402 state.
+  struct ShutDown {
+    bool disabled = false;  // every live drive reported switch on disabled or fault
+    int cycles = 0;         // SYNC cycles it took
+  };
+  ShutDown shut_down(TimeNs deadline);
+
  private:
-  enum class Phase : std::uint8_t { idle, booting, configuring, done, failed };
+  enum class Phase : std::uint8_t { idle, booting, configuring, starting, done, failed };
   struct SdoStep {
     bool write;
     std::uint16_t index;
     std::uint8_t sub;
     std::uint8_t size;
     std::uint32_t value;   // to write, or expected (read)
-    std::uint8_t check;    // read: 0 none, 1 equal, 2 all bits of value set, 3 rated torque, 4 encoder
+    std::uint8_t check;    // read: 0 none, 1 equal, 2 all bits of value set, 3 rated torque, 4 encoder,
+                           // 7 mode display (signed) equal; write: 5 value from the joint map, 6 + node
   };
   static constexpr int kMaxSteps = 48;
 
@@ -150,8 +171,12 @@ class CanOpenMaster {
   TimeNs phase_deadline_ = 0;
   std::array<SdoStep, kMaxSteps> steps_{};
   int step_count_ = 0;
+  int start_step_ = 0;                          // the first step after NMT start
   std::array<int, kMaxDrives> step_{};          // next bring-up step per drive
   std::array<bool, kMaxDrives> sdo_pending_{};
+  std::array<bool, kMaxDrives> started_{};      // a TPDO1 came after NMT start
+  int start_syncs_ = 0;                         // SYNCs sent in the starting phase
+  TimeNs last_start_sync_ = 0;
   std::array<TimeNs, kMaxDrives> sdo_deadline_{};
   std::array<DriveView, kMaxDrives> views_{};
   std::array<std::uint8_t, kMaxDrives> fresh_{};  // bit 0 TPDO1, bit 1 TPDO2 this cycle
