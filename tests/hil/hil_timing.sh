@@ -5,7 +5,8 @@
 # run, timing.cpp) are collected into one JSON array.
 #   hil_timing.sh DRIVE_EMULATOR FIRMWARE OUT.json [--drives "1 2 ... 12"] [--buses "1 2"]
 #                 [--period 0.004] [--cycles 1000]
-# Interfaces: vcan0, and vcan1 for two buses (OSFTDE_VCAN). In the QEMU guest
+# Interfaces: the first of OSFTDE_VCAN, and its second for two buses
+# (default vcan0,vcan1). In the QEMU guest
 # of vcan_run.sh (found by its kernel command line) the rows say
 # "qemu-tcg-guest": emulated figures.
 set -uo pipefail
@@ -27,9 +28,13 @@ grep -q osftde_job= /proc/cmdline 2>/dev/null && env=qemu-tcg-guest
 work=$(mktemp -d) || exit 125
 trap 'rm -rf "$work"' EXIT
 rc=0 rows=()
+IFS=, read -r bus0 bus1 _ <<<"${OSFTDE_VCAN:-vcan0,vcan1}"
 for b in $buses; do
-  ifaces=vcan0
-  [ "$b" = 2 ] && ifaces=vcan0,vcan1
+  ifaces=$bus0
+  if [ "$b" = 2 ]; then
+    [ -n "${bus1:-}" ] || { echo "hil_timing.sh: two buses need two interfaces in OSFTDE_VCAN (${OSFTDE_VCAN:-})" >&2; exit 2; }
+    ifaces=$bus0,$bus1
+  fi
   for n in $drives; do
     [ "$b" = 2 ] && [ "$n" -lt 2 ] && continue
     "$emulator" --iface "$ifaces" --robot rotors --drives "$n" --period "$period" --quiet >"$work/emu.log" 2>&1 &
