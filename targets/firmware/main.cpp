@@ -185,7 +185,16 @@ struct Outcome {
   std::string metrics_text, metrics_json;  // "name value unit" lines; "\"key\": value" pairs
   bool compared = false, same_rows = true;
   double max_difference = 0.0;
+  osftde::hal::canopen::CanOpenMaster::ShutDown down{};
 };
+
+// Right after the run over the bus, before anything else (results, CSV over a
+// slow file system): the loop quick-stopped the drives (or disabled them after
+// a stop timeout); every drive to switch on disabled by write + SYNC, then NMT
+// pre-operational. Normally one cycle; half a second at most.
+osftde::hal::canopen::CanOpenMaster::ShutDown shut_down(osftde::hal::canopen::CanOpenMaster& master) {
+  return master.shut_down(master.now() + 500 * osftde::hal::kNsPerMs);
+}
 
 // Largest |difference| of columns [first, last] over two runs' rows (q, qd, tau).
 template <typename Rows>
@@ -217,8 +226,13 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
                           ? generated::paper_arm_alternating_5pct
                           : generated::paper_arm;
   const sim::NominalInertia nominal{table_matrix<double, 3>(table.nominal_inertia_inverse)};
+  // The in-process reference first (before bring-up): after the run the drives
+  // are shut down at once, not left waiting on their watchdogs meanwhile.
+  sim::BusCaseResult ref;
+  if (opt.compare) ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true, opt.drive_delay);
   const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
   Outcome out;
+  out.down = shut_down(master);
   out.loop = r.loop;
   out.running_cycles = r.running_cycles;
   out.expected_cycles = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1;
@@ -232,8 +246,6 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
   out.csv_ok = sim::write_case_csv(
       (fs::path(opt.out) / ("hil_osftde_" + std::string(sim::to_string(err)) + ".csv")).string(), r.paper);
   if (opt.compare) {
-    const sim::BusCaseResult ref =
-        sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true, opt.drive_delay);
     out.compared = true;
     out.same_rows = compare_rows(ref.paper.rows, r.paper.rows, 1, 9, out.max_difference);
     out.metrics_text += format("\nin-process through the same joint map: max EE deviation %.3f mm",
@@ -263,9 +275,15 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
     std::fprintf(stderr, "firmware: configuration refused: no A_bar keeps ||I - A^-1 A_bar|| < 1 on the grid\n");
     std::exit(1);
   }
+  // The in-process reference first, as in run_paper.
+  sim::FigureEightBusResult ref;
+  if (opt.compare)
+    ref = sim::run_figure_eight_osftde_joint_mapped(map.channel.data(), err, opt.cycle_time, opt.end_time, o, nominal,
+                                                    true, opt.drive_delay);
   const sim::FigureEightBusResult r =
       sim::run_figure_eight_osftde_over_can(master, err, opt.cycle_time, opt.end_time, o, nominal, true, opt.realtime, bo);
   Outcome out;
+  out.down = shut_down(master);
   out.loop = r.loop;
   out.running_cycles = r.running_cycles;
   const double end_time = opt.end_time > 0.0 ? opt.end_time : o.settle_time + o.ramp_time + o.scored_cycles * opt.cycle_time;
@@ -280,8 +298,6 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
       (fs::path(opt.out) / ("hil_panda_figure_eight_osftde_" + std::string(sim::to_string(err)) + ".csv")).string(),
       r.eight);
   if (opt.compare) {
-    const sim::FigureEightBusResult ref = sim::run_figure_eight_osftde_joint_mapped(
-        map.channel.data(), err, opt.cycle_time, opt.end_time, o, nominal, true, opt.drive_delay);
     out.compared = true;
     out.same_rows = compare_rows(ref.eight.rows, r.eight.rows, 1, 21, out.max_difference);
     out.metrics_text += format("\nin-process through the same joint map: RMS tool error %.3f mm, max %.3f mm",
@@ -384,12 +400,9 @@ int main(int argc, char** argv) {
   bo.report = opt.realtime ? stdout : nullptr;
   const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo) : run_figure_eight(opt, master, map, bo);
 
-  // Shut down: the loop quick-stopped the drives (or disabled them after a
-  // stop timeout); every drive to switch on disabled by write + SYNC, then
-  // NMT pre-operational. Normally one cycle; half a second at most.
-  const auto down = master.shut_down(master.now() + 500 * hal::kNsPerMs);
   std::printf("shutdown: %s after %d SYNC cycle(s), then NMT pre-operational\n",
-              down.disabled ? "every live drive switch on disabled or fault" : "NOT every drive disabled", down.cycles);
+              r.down.disabled ? "every live drive switch on disabled or fault" : "NOT every drive disabled",
+              r.down.cycles);
 
   std::printf("bring-up %s%s; run ended in %s (stop reason %s) after %llu running cycles, %llu ticks\n",
               master.error() == hal::canopen::MasterError::none ? "ok" : "FAILED: ",
