@@ -63,6 +63,22 @@ struct Rig {
     emulator.power_on();
   }
 
+  // The firmware's master on this rig's bus, with the rig's (possibly edited) configuration.
+  hal::canopen::CanOpenMaster make_master() {
+    hal::CanIface* buses[1] = {fw};
+    return hal::canopen::CanOpenMaster(buses, mc);
+  }
+
+  // An emulator fault on `joint` (0-based) from `start_cycle` on.
+  void schedule(int joint, sim::FaultSpec::Kind kind, std::uint64_t start_cycle = 0, double value = 0.0) {
+    sim::FaultSpec f;
+    f.joint = joint;
+    f.kind = kind;
+    f.start_cycle = start_cycle;
+    f.value = value;
+    CHECK(emulator.schedule_fault(f));
+  }
+
   // Bring-up to done, polling as the loop would (once per tick, after the tick's SYNC).
   hal::BringUp bring_up(hal::canopen::CanOpenMaster& m, int max_ticks = 5000) {
     hal::BringUp b = hal::BringUp::in_progress;
@@ -118,8 +134,7 @@ TEST_GROUP(MasterWithEmulator){};
 
 TEST(MasterWithEmulator, BringUpConfiguresEveryDriveBySdoAndStartsIt) {
   Rig rig;
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   const hal::BringUp b = rig.bring_up(master);
   STRCMP_EQUAL("", master.error_text());
   CHECK(b == hal::BringUp::done);
@@ -146,8 +161,7 @@ TEST(MasterWithEmulator, BringUpConfiguresEveryDriveBySdoAndStartsIt) {
 TEST(MasterWithEmulator, BringUpRefusesADriveWhoseRatedTorqueDiffersFromTheJointMap) {
   Rig rig;
   rig.mc.channel[1].rated_torque = 0.03;  // the drive says 0.02 N m
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::failed);
   CHECK(master.error() == hal::canopen::MasterError::mismatch);
   STRCMP_CONTAINS("drive 1 (bus 0, node 2): 0x6076:00 is 0x", master.error_text());
@@ -160,8 +174,7 @@ TEST(MasterWithEmulator, BringUpFailsClearlyWhenADriveIsMissing) {
   rig.mc.channel[3] = rig.mc.channel[2];
   rig.mc.channel[3].node = 4;
   rig.mc.period = 2 * kNsPerMs;  // four drives do not fit 1 ms on 1 Mbit/s
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::failed);
   CHECK(master.error() == hal::canopen::MasterError::no_boot_up);
   STRCMP_CONTAINS("drive 3 (bus 0, node 4): no boot-up message", master.error_text());
@@ -171,8 +184,7 @@ TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAW
   // A good drive: 0x6061 = 10 after its first SYNC cycle in operational, then done.
   {
     Rig rig;
-    hal::CanIface* buses[1] = {rig.fw};
-    hal::canopen::CanOpenMaster master(buses, rig.mc);
+    auto master = rig.make_master();
     CHECK(rig.bring_up(master) == hal::BringUp::done);
     for (int i = 0; i < 3; ++i) {
       std::uint32_t v = 0;
@@ -184,12 +196,8 @@ TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAW
   }
   // Drive 2 answers the 0x6060 write but stays in its old mode (0, none).
   Rig rig;
-  sim::FaultSpec f;
-  f.joint = 1;
-  f.kind = sim::FaultSpec::Kind::mode_refused;
-  CHECK(rig.emulator.schedule_fault(f));
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  rig.schedule(1, sim::FaultSpec::Kind::mode_refused);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::failed);
   CHECK(master.error() == hal::canopen::MasterError::mismatch);
   STRCMP_CONTAINS("drive 1 (bus 0, node 2): 0x6061:00 (mode display) is 0 after NMT start, not 10", master.error_text());
@@ -200,13 +208,8 @@ TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAW
 TEST(MasterWithEmulator, BringUpFailsClearlyWhenAStartedDriveSendsNoTpdo) {
   // Drive 3 answers every SDO and takes NMT start, but every TPDO of it is lost.
   Rig rig;
-  sim::FaultSpec f;
-  f.joint = 2;
-  f.kind = sim::FaultSpec::Kind::drop;
-  f.value = 1.0;
-  CHECK(rig.emulator.schedule_fault(f));
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  rig.schedule(2, sim::FaultSpec::Kind::drop, 0, 1.0);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::failed);
   STRCMP_EQUAL("no_tpdo", hal::canopen::to_string(master.error()));
   STRCMP_CONTAINS("drive 2 (bus 0, node 3): no TPDO after NMT start and SYNC", master.error_text());
@@ -215,8 +218,7 @@ TEST(MasterWithEmulator, BringUpFailsClearlyWhenAStartedDriveSendsNoTpdo) {
 
 TEST(MasterWithEmulator, PaperScenarioOverTheBusEqualsTheInProcessRunThroughTheJointMap) {
   Rig rig;
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   const sim::BusCaseResult can = run_short_case(master, 0.6);
   const sim::BusCaseResult ref = run_short_case_in_process(rig.map, 0.6);
   CHECK(master.error() == hal::canopen::MasterError::none);
@@ -240,8 +242,7 @@ TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithO
   // through a joint map that holds each torque back one cycle are again the
   // same system; the delay itself changes the run (and costs accuracy).
   Rig rig(/*rpdo_delay=*/1);
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   const sim::BusCaseResult can = run_short_case(master, 0.6);
   const sim::BusCaseResult delayed = run_short_case_in_process(rig.map, 0.6, /*torque_delay=*/1);
   const sim::BusCaseResult prompt = run_short_case_in_process(rig.map, 0.6);
@@ -257,14 +258,8 @@ TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithO
 
 TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
   Rig rig;
-  sim::FaultSpec f;
-  f.joint = 1;
-  f.kind = sim::FaultSpec::Kind::fault;
-  f.value = 0x2310;
-  f.start_cycle = 300;
-  CHECK(rig.emulator.schedule_fault(f));
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  rig.schedule(1, sim::FaultSpec::Kind::fault, 300, 0x2310);
+  auto master = rig.make_master();
   const sim::BusCaseResult can = run_short_case(master, 0.6, 5 * kNsPerMs);
   CHECK(can.loop.stop_reason == hal::SafeStopReason::drive_fault);
   CHECK(can.loop.final_mode == hal::ControlMode::stopped);
@@ -277,13 +272,8 @@ TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
 
 TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSamples) {
   Rig rig;
-  sim::FaultSpec f;
-  f.joint = 2;
-  f.kind = sim::FaultSpec::Kind::silence;
-  f.start_cycle = 200;
-  CHECK(rig.emulator.schedule_fault(f));
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  rig.schedule(2, sim::FaultSpec::Kind::silence, 200);
+  auto master = rig.make_master();
   const sim::BusCaseResult can = run_short_case(master, 0.6, 2 * kNsPerMs);
   STRCMP_EQUAL("missed_samples", hal::to_string(can.loop.stop_reason));
   // The silent drive cannot report standstill: after the stop timeout, torque off and fault.
@@ -298,13 +288,8 @@ TEST(MasterWithEmulator, ADriveWhoseHeartbeatIsLostIsNotWaitedForInCollect) {
   // drives' samples end the wait, and the result is still a timeout (drive 2
   // is not valid), so the control task's missed-sample count goes on.
   Rig rig;
-  sim::FaultSpec f;
-  f.joint = 2;
-  f.kind = sim::FaultSpec::Kind::silence;
-  f.start_cycle = 50;
-  CHECK(rig.emulator.schedule_fault(f));
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  rig.schedule(2, sim::FaultSpec::Kind::silence, 50);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::done);
   master.request(hal::DriveRequest::enable);
   const double zero[3] = {0.0, 0.0, 0.0};
@@ -372,8 +357,7 @@ TEST(MasterWithEmulator, ShutDownDisablesDrivesLeftInQuickStopBeforeNmtPreOperat
   {
     Rig rig;
     rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
-    hal::CanIface* buses[1] = {rig.fw};
-    hal::canopen::CanOpenMaster master(buses, rig.mc);
+    auto master = rig.make_master();
     run_into_quick_stop(rig, master);
     master.request(hal::DriveRequest::disable);
     master.nmt_all(hal::canopen::NmtCommand::enter_pre_operational);
@@ -385,8 +369,7 @@ TEST(MasterWithEmulator, ShutDownDisablesDrivesLeftInQuickStopBeforeNmtPreOperat
   }
   Rig rig;
   rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   run_into_quick_stop(rig, master);
   const auto down = master.shut_down(rig.can.now() + 100 * kNsPerMs);
   rig.emulator.service(rig.can.now() + kNsPerMs);
@@ -405,8 +388,7 @@ TEST(MasterWithEmulator, ShutDownEndsAtItsDeadlineWhenADriveDoesNotDisable) {
   // deadline, then NMT anyway.
   Rig rig;
   rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   run_into_quick_stop(rig, master);
   rig.emulator.drive(1).set_tpdo_drop(1.0, 1);
   const hal::TimeNs t0 = rig.can.now();
@@ -421,8 +403,7 @@ TEST(MasterWithEmulator, ShutDownEndsAtItsDeadlineWhenADriveDoesNotDisable) {
 
 TEST(MasterWithEmulator, TheCyclicExchangeDoesNotAllocate) {
   Rig rig;
-  hal::CanIface* buses[1] = {rig.fw};
-  hal::canopen::CanOpenMaster master(buses, rig.mc);
+  auto master = rig.make_master();
   CHECK(rig.bring_up(master) == hal::BringUp::done);
   hal::canopen::CanOpenBus<double, 3> bus(master);
   bus.request(hal::DriveRequest::enable);
