@@ -50,6 +50,6 @@ target_link_libraries(drive_emulator PRIVATE osftde::drive_emulator osftde::sim)
 target_compile_options(drive_emulator PRIVATE ${OSFTDE_WARNINGS})
 
 # The HIL firmware: the paper's scenario over SocketCAN to CiA 402 drives.
-add_executable(firmware firmware/main.cpp firmware/timing.cpp)
+add_executable(firmware firmware/main.cpp firmware/timing.cpp firmware/timing_step.cpp)
 target_link_libraries(firmware PRIVATE osftde::sim osftde::generated osftde::hal_linux)
 target_compile_options(firmware PRIVATE ${OSFTDE_WARNINGS})

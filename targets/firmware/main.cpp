@@ -66,6 +66,7 @@ struct Options {
   double duration = 4.0, settle = 1.0, period = -1.0, cycle_time = 4.0, end_time = 0.0;
   int grid_points = 3;  // figure_eight: A_bar search, postures per joint (3: host_sim's Table I)
   bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
+  bool timing_step = true;  // --no-step: the exchange alone, without the shipped control step
   int drives = 0, cycles = 1000;
   int drive_delay = 0;  // --drive-delay 1: the drives actuate at the next SYNC (compare accordingly)
   std::string environment = "native";
@@ -83,7 +84,8 @@ struct Options {
                "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
                "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T] [--drive-delay 0|1]]\n"
                "  timing mode: firmware --timing --iface vcan0[,vcan1] --drives N [--period S] [--cycles K]\n"
-               "               [--environment TEXT] [--out DIR]   (drive_emulator --robot rotors --drives N)\n",
+               "               [--environment TEXT] [--out DIR] [--no-step]   (drive_emulator --robot rotors --drives N;\n"
+               "               with 3 or 7 drives the shipped OSFTDE step runs in each cycle unless --no-step)\n",
                why);
   std::exit(2);
 }
@@ -110,6 +112,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--end-time") o.end_time = std::atof(next().c_str());
     else if (a == "--grid-points") o.grid_points = std::atoi(next().c_str());
     else if (a == "--timing") o.timing = true;
+    else if (a == "--no-step") o.timing_step = false;
     else if (a == "--drive-delay") o.drive_delay = std::atoi(next().c_str());
     else if (a == "--drives") o.drives = std::atoi(next().c_str());
     else if (a == "--cycles") o.cycles = std::atoi(next().c_str());
@@ -373,6 +376,8 @@ int main(int argc, char** argv) {
     to.period = opt.period;
     to.cycles = opt.cycles;
     to.environment = opt.environment.c_str();
+    firmware::TimingStep step;
+    if (opt.timing_step && firmware::shipped_step(map.joints, step)) to.step = &step;
     fs::create_directories(opt.out);
     const std::string path = (fs::path(opt.out) / ("hil_timing_" + std::to_string(map.joints) + "drives_" +
                                                    std::to_string(buses) + "bus.json")).string();

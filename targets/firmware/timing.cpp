@@ -6,12 +6,13 @@
 //   wake    release -> the thread runs (the OS's wake-up latency)
 //   in      SYNC sent -> every TPDO of the cycle received (the bus round trip:
 //           frames on the wire, the drives' answer, the receive path)
-//   cycle   SYNC sent -> every RPDO handed to the kernel (the whole exchange;
-//           no controller runs here: add the control step of bench_cycle for
-//           the robot, 0.2-1 us per step on this machine, README)
-//   cpu     the thread's own CPU time over sync + collect + write
-//           (CLOCK_THREAD_CPUTIME_ID: encode/decode and the syscalls, user and
-//           kernel; time blocked in poll() does not count)
+//   step    the control step between them (options.step: the shipped OSFTDE
+//           configuration for 3 or 7 drives, timing_step.cpp; none otherwise)
+//   cycle   SYNC sent -> every RPDO handed to the kernel (the whole cycle,
+//           the step included)
+//   cpu     the thread's own CPU time over sync + collect + write, the step
+//           not included (CLOCK_THREAD_CPUTIME_ID: encode/decode and the
+//           syscalls, user and kernel; time blocked in poll() does not count)
 // Pacing is the wall clock; on a machine without vcan the kernel, its vcan
 // and both programs run in a QEMU/TCG guest (options.environment), where every
 // figure is emulated, far slower than native, and only the trend per drive
@@ -49,6 +50,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
   const hal::TimeNs period = static_cast<hal::TimeNs>(o.period * 1e9);
   const hal::TimeNs deadline_after = static_cast<hal::TimeNs>(o.collect_fraction * static_cast<double>(period));
   double zero[hal::canopen::kMaxDrives] = {};
+  double q[hal::canopen::kMaxDrives] = {}, qd[hal::canopen::kMaxDrives] = {}, tau[hal::canopen::kMaxDrives] = {};
 
   // Bring-up, polled every period as the loop would.
   hal::TimeNs release = clock.now();
@@ -65,7 +67,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
     return 1;
   }
 
-  Histogram wake, in, cycle, cpu;
+  Histogram wake, in, step, cycle, cpu;
   std::uint64_t overruns = 0, timeouts = 0, enable_cycles = 0;
   enum class Phase { enabling, measuring, stopping } phase = Phase::enabling;
   master.request(hal::DriveRequest::enable);
@@ -87,9 +89,20 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
     master.sync(w0);
     const hal::BusResult r = master.collect(release + deadline_after);
     const hal::TimeNs w1 = clock.now();
+    hal::TimeNs c_step = 0;
+    if (o.step != nullptr) {
+      const hal::TimeNs s0 = thread_cpu();
+      for (int i = 0; i < config.drives; ++i) {
+        q[i] = master.position(i);
+        qd[i] = master.velocity(i);
+      }
+      o.step->step(o.step->self, q, qd, tau);  // timed, not sent: the drives are rotors, not the arm
+      c_step = thread_cpu() - s0;
+    }
+    const hal::TimeNs w_step = clock.now();
     master.write(zero);
     const hal::TimeNs w2 = clock.now();
-    const hal::TimeNs c1 = thread_cpu();
+    const hal::TimeNs c1 = thread_cpu() - c_step;
     master.poll(w2);  // heartbeats, EMCY, bus state: the slow-rate work, not timed
     if (phase == Phase::enabling) {
       ++enable_cycles;
@@ -104,6 +117,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
     if (phase == Phase::measuring) {
       wake.add(w0 - release);
       in.add(w1 - w0);
+      if (o.step != nullptr) step.add(w_step - w1);
       cycle.add(w2 - w0);
       cpu.add(c1 - c0);
       if (r != hal::BusResult::ok) ++timeouts;
@@ -122,10 +136,12 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
   for (int i = 0; i < config.buses; ++i)
     worst_utilisation = master.bus_utilisation(i) > worst_utilisation ? master.bus_utilisation(i) : worst_utilisation;
   const double ceiling_hz = worst_utilisation > 0.0 ? 1.0 / (o.period * worst_utilisation) : 0.0;
-  std::printf("timing: %d drives on %d bus(es), %.0f Hz (%s), %d cycles; bus-load ceiling %.0f Hz\n", config.drives,
-              config.buses, 1.0 / o.period, o.environment, measured, ceiling_hz);
+  std::printf("timing: %d drives on %d bus(es), %.0f Hz (%s), %d cycles; bus-load ceiling %.0f Hz; control step: %s\n",
+              config.drives, config.buses, 1.0 / o.period, o.environment, measured, ceiling_hz,
+              o.step != nullptr ? o.step->name : "none");
   wake.print_summary(stdout, "wake");
   in.print_summary(stdout, "tpdos_in");
+  if (o.step != nullptr) step.print_summary(stdout, "control_step");
   cycle.print_summary(stdout, "cycle");
   cpu.print_summary(stdout, "driver_cpu");
   std::printf("timing: %llu overruns (cycle end past the period), %llu periods skipped, %llu incomplete collects\n",
@@ -134,12 +150,14 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
   if (json != nullptr) {
     std::fprintf(json, "  {\n    \"drives\": %d, \"buses\": %d, \"rate_hz\": %.1f, \"cycles\": %d, \"environment\": \"%s\",\n",
                  config.drives, config.buses, 1.0 / o.period, measured, o.environment);
+    if (o.step != nullptr) std::fprintf(json, "    \"control_step\": \"%s\",\n", o.step->name);
     std::fprintf(json, "    \"bus_load_worst\": %.4f, \"bus_load_ceiling_hz\": %.1f, \"overruns\": %llu, "
                  "\"periods_skipped\": %llu, \"incomplete_collects\": %llu,\n",
                  worst_utilisation, ceiling_hz, static_cast<unsigned long long>(overruns),
                  static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(timeouts));
     json_stats(json, "wake", wake);
     json_stats(json, "tpdos_in", in);
+    if (o.step != nullptr) json_stats(json, "control_step", step);
     json_stats(json, "cycle", cycle);
     json_stats(json, "driver_cpu", cpu, true);
     std::fprintf(json, "  }\n");

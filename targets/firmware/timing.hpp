@@ -9,15 +9,28 @@
 
 namespace osftde::firmware {
 
+// A control step to run inside the cycle, between the TPDOs and the RPDOs:
+// q, qd in, tau out, N = the drive count.
+struct TimingStep {
+  const char* name = nullptr;
+  void (*step)(void* self, const double* q, const double* qd, double* tau) = nullptr;
+  void* self = nullptr;
+};
+// The product's shipped OSFTDE configuration with `drives` joints (3: the
+// paper's arm, 7: the Panda's target row); false if there is none
+// (timing_step.cpp).
+bool shipped_step(int drives, TimingStep& out);
+
 struct TimingOptions {
   double period = 1e-3;        // [s], the SYNC period
   int cycles = 1000;           // measured cycles (after the drives are enabled)
   double collect_fraction = 0.8;  // the TPDO deadline, as a fraction of the period after the SYNC
   const char* environment = "native";  // how the kernel's vcan runs (the JSON says it)
+  const TimingStep* step = nullptr;    // runs in every cycle (its torque is not sent: zero)
 };
 
 // Brings the drives up, enables them, runs `cycles` measured cycles with zero
-// torque, quick-stops and disables them. Prints a summary and writes one JSON
+// torque (and o.step, if given, inside each), quick-stops and disables them. Prints a summary and writes one JSON
 // object to `json` (nullptr: none). Returns 0, or 1 if bring-up or enabling
 // failed.
 int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& config,

@@ -46,7 +46,7 @@ for b in $buses; do
     kill -INT "$emu" 2>/dev/null
     wait "$emu" 2>/dev/null
     echo "--- $n drives, $b bus(es): firmware exit $r"
-    grep -E "^(timing|cycle|tpdos_in|driver_cpu|wake)" "$work/fw.log"
+    grep -E "^(timing|cycle|tpdos_in|control_step|driver_cpu|wake)" "$work/fw.log"
     if [ $r -ne 0 ]; then
       cat "$work/fw.log" "$work/emu.log"
       rc=1
