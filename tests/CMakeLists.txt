@@ -22,6 +22,17 @@ target_link_options(osftde_test_support PUBLIC
 
 # One executable per label: fewer links (each one pulls in ASan, UBSan and
 # CppUTest), one ctest entry per TEST all the same.
+# Extra flags for unit_tests' own translation units: the checks, not the code
+# under test (core/, hal/, sim/, the targets and the other suites keep the
+# preset's flags). host-debug sets -O0: these TUs instantiate the fixed-size
+# kernels for many sizes and metrics, and clang 14 compiles them in about
+# 57 % of the -O1 time (test_gauss.cpp: 29 s against 51 s of CPU) under the
+# same sanitizers, while their tests run 1.5x longer (72 s against 48 s of
+# CPU). Not the suites that run scenarios (sim_tests, canopen_system_tests):
+# their plants are instantiated in the test TU and run 10x slower at -O0.
+set(OSFTDE_UNIT_TEST_FLAGS "" CACHE STRING "Extra compile flags of unit_tests' own sources (host-debug: -O0)")
+separate_arguments(osftde_unit_test_flags UNIX_COMMAND "${OSFTDE_UNIT_TEST_FLAGS}")
+
 function(osftde_add_test_suite target)
   cmake_parse_arguments(A "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT A_TIMEOUT)
@@ -68,6 +79,7 @@ osftde_add_test_suite(unit_tests LABEL unit
           unit/test_no_allocation.cpp unit/test_nominal_inertia.cpp unit/test_schedule.cpp
           unit/test_urdf.cpp unit/test_urdf_generated.cpp ${urdf_generated_headers}
   LIBS osftde::sim osftde::generated osftde::urdf)
+target_compile_options(unit_tests PRIVATE ${osftde_unit_test_flags})
 target_include_directories(unit_tests PRIVATE ${urdf_generated_dir})
 # test_urdf reads the fixtures in tests/data.
 set_source_files_properties(unit/test_urdf.cpp PROPERTIES

@@ -64,6 +64,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
   }
   if (b != hal::BringUp::done) {
     std::fprintf(stderr, "firmware --timing: bring-up failed: %s\n", master.error_text());
+    master.shut_down(master.now());  // NMT pre-operational (a failure after NMT start left them operational)
     return 1;
   }
 
@@ -109,7 +110,7 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
       if (master.drives().all_enabled) phase = Phase::measuring;
       if (enable_cycles > 20'000 || master.drives().any_fault) {
         std::fprintf(stderr, "firmware --timing: the drives did not enable\n");
-        master.request(hal::DriveRequest::disable);
+        master.shut_down(master.now() + 500 * hal::kNsPerMs);
         return 1;
       }
       continue;

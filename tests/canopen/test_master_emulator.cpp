@@ -192,7 +192,9 @@ TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAW
       CHECK_EQUAL(10u, v);
       CHECK(master.drive(i).configured);
     }
-    CHECK(rig.emulator.counters().cycles >= 1u);  // it was read after a SYNC
+    // Read after the drives' first SYNC cycle, and one SYNC only (none per tick while waiting).
+    CHECK_EQUAL(1u, rig.emulator.counters().syncs);
+    CHECK_EQUAL(1u, rig.emulator.counters().cycles);
   }
   // Drive 2 answers the 0x6060 write but stays in its old mode (0, none).
   Rig rig;
@@ -203,6 +205,59 @@ TEST(MasterWithEmulator, BringUpReadsTheModeDisplayBackAfterNmtStartAndRefusesAW
   STRCMP_CONTAINS("drive 1 (bus 0, node 2): 0x6061:00 (mode display) is 0 after NMT start, not 10", master.error_text());
   // Nothing was enabled: every drive still switch on disabled.
   for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).state() == hal::cia402::State::switch_on_disabled);
+}
+
+TEST(MasterWithEmulator, ADriveThatBootsAgainFailsBringUpOrStaysLostAfterIt) {
+  // NMT reset node from a third party on the bus: the drive boots again with
+  // its defaults. During configuration that fails bring-up ...
+  {
+    Rig rig;
+    sim::VirtualCanBus::Endpoint* other = rig.can.open();
+    auto master = rig.make_master();
+    hal::BringUp b = hal::BringUp::in_progress;
+    bool reset_sent = false;
+    for (int t = 0; t < 5000 && b == hal::BringUp::in_progress; ++t) {
+      std::uint32_t v = 0;
+      // Once the configuration is under way (0x6060 written: 10, its default is 0).
+      if (!reset_sent && rig.emulator.drive(1).read_object(0x6060, 0, v) && v == 10u) {
+        CHECK(other->send(hal::canopen::encode_nmt({hal::canopen::NmtCommand::reset_node, 2}), rig.can.now()) ==
+              hal::CanResult::ok);
+        reset_sent = true;
+      }
+      master.poll(rig.can.now());
+      master.sync(rig.can.now());
+      b = master.bring_up(rig.can.now());
+      rig.can.advance(kNsPerMs / 4);
+    }
+    CHECK(reset_sent);
+    CHECK(b == hal::BringUp::failed);
+    STRCMP_EQUAL("no_boot_up", hal::canopen::to_string(master.error()));
+    STRCMP_CONTAINS("drive 1 (bus 0, node 2): booted again during configuration", master.error_text());
+  }
+  // ... after bring-up the drive is lost for good: its later heartbeats (pre-operational) do not restore it.
+  Rig rig;
+  sim::VirtualCanBus::Endpoint* other = rig.can.open();
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  CHECK_FALSE(master.drive(1).heartbeat_lost);
+  CHECK(other->send(hal::canopen::encode_nmt({hal::canopen::NmtCommand::reset_node, 2}), rig.can.now()) ==
+        hal::CanResult::ok);
+  rig.emulator.service(rig.can.now() + kNsPerMs);
+  // Its default heartbeat time is 0: the third party turns it on, so heartbeats do come.
+  hal::canopen::SdoMessage hb_time{hal::canopen::SdoKind::download_request, 0x1017, 0, 20, 2};
+  CHECK(other->send(hal::canopen::encode_sdo(hb_time, 2), rig.can.now()) == hal::CanResult::ok);
+  for (int k = 0; k < 300; ++k) {  // 300 ms: several heartbeats of the rebooted drive
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    master.collect(t + 2 * kNsPerMs);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+  }
+  CHECK(master.drive(1).rebooted);
+  CHECK(master.drive(1).nmt == hal::canopen::NmtState::pre_operational);  // a heartbeat came after the boot-up
+  CHECK(master.drive(1).heartbeat_lost);
+  CHECK(master.drives().link_lost);
+  CHECK_FALSE(master.drive(0).heartbeat_lost);
 }
 
 TEST(MasterWithEmulator, BringUpFailsClearlyWhenAStartedDriveSendsNoTpdo) {
@@ -384,8 +439,8 @@ TEST(MasterWithEmulator, ShutDownDisablesDrivesLeftInQuickStopBeforeNmtPreOperat
 
 TEST(MasterWithEmulator, ShutDownEndsAtItsDeadlineWhenADriveDoesNotDisable) {
   // Drive 2's TPDOs are lost from the quick stop on, so it never reports the
-  // disable (its heartbeat is not lost): the shutdown waits for it until its
-  // deadline, then NMT anyway.
+  // disable (its heartbeat is not lost): the shutdown writes the disable four
+  // times, waiting a quarter of its time for the TPDOs after each, then NMT anyway.
   Rig rig;
   rig.mc.quick_stop_option = hal::cia402::QuickStopOption::quick_stop_ramp_stay;
   auto master = rig.make_master();
@@ -395,7 +450,7 @@ TEST(MasterWithEmulator, ShutDownEndsAtItsDeadlineWhenADriveDoesNotDisable) {
   const auto down = master.shut_down(t0 + 20 * kNsPerMs);
   rig.emulator.service(rig.can.now() + kNsPerMs);
   CHECK_FALSE(down.disabled);
-  CHECK_EQUAL(1, down.cycles);
+  CHECK_EQUAL(4, down.cycles);  // four attempts, a quarter of the time each
   CHECK(rig.can.now() - t0 >= 20 * kNsPerMs && rig.can.now() - t0 <= 22 * kNsPerMs);
   for (int i = 0; i < 3; ++i) CHECK(rig.emulator.drive(i).nmt_state() == hal::canopen::NmtState::pre_operational);
   CHECK(rig.emulator.drive(1).state() == hal::cia402::State::switch_on_disabled);  // it did disable

@@ -30,7 +30,8 @@
 // moves time to its deadline; the run stops a few idle cycles after the last
 // record), and after every cycle:
 //  - every frame the master sends is one it may send and decodes with the
-//    codecs: NMT, SYNC, its heartbeat (pre-operational or operational), SDO
+//    codecs: NMT, SYNC (only once it has sent NMT start), its heartbeat
+//    (pre-operational or operational), SDO
 //    requests to a configured node of that bus, RPDO1 to a configured node
 //    with a CiA 402 command word and a torque within the drive's 0x6072;
 //  - error() is a valid MasterError, error_text() is terminated, failed
@@ -66,6 +67,7 @@ struct Feed {
   std::size_t next = 1;  // record 0 is the configuration
   TimeNs now = kNsPerS;
   std::uint64_t delivered = 0;
+  bool nmt_started = false;  // the master sent NMT start (to any node, on any bus)
   bool exhausted() const { return next >= records; }
 };
 
@@ -75,6 +77,8 @@ class FakeIface final : public CanIface {
 
   CanResult send(const CanFrame& f, TimeNs) override {
     check_sent(f);
+    NmtFrame m;
+    if (f.id == 0 && decode_nmt(f, m) && m.command == NmtCommand::start) feed_.nmt_started = true;
     if (state_ == CanBusState::bus_off) return CanResult::bus_off;
     ++stats_.tx_frames;
     return CanResult::ok;
@@ -140,6 +144,7 @@ class FakeIface final : public CanIface {
     if (f.id == static_cast<std::uint32_t>(Function::sync)) {
       std::uint8_t counter = 0;
       FUZZ_CHECK(decode_sync(f, counter));
+      FUZZ_CHECK(feed_.nmt_started);  // no SYNC before the drives are started
       return;
     }
     if (f.id == cob_id(Function::heartbeat, config_.master_node)) {

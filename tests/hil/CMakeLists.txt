@@ -4,8 +4,9 @@
 #
 # One environment for all checks: a guest boot costs ~15 s, so the checks are
 # collected and run in one session. ctest sees
-#   hil.vcan_session  (FIXTURES_SETUP hil_vcan) boots once, runs the checks in
-#                     two lanes on separate interfaces (hil_session.sh), each leaving
+#   hil.vcan_session  (FIXTURES_SETUP hil_vcan) boots once, runs the checks one
+#                     after the other (or in lanes on separate interfaces,
+#                     OSFTDE_HIL_LANES; hil_session.sh), each leaving
 #                     results/<name>.rc and results/<name>.log;
 #   hil.<name>        (FIXTURES_REQUIRED hil_vcan) prints that check's log and
 #                     passes iff it exited 0; fails if the session never ran it.

@@ -377,11 +377,14 @@ class Timeline:
         per cycle: "missing" = the (node, "TPDO1"|"TPDO2") not in before the RPDO (surely missed),
         "missing_by_deadline" = those not in by SYNC + collect_timeout (missed unless the deadline was
         later than that), "extra" = surplus TPDOs (late ones of earlier cycles) in the window. SYNCs
-        before `first_sync` are not the firmware's. A SYNC after which the master writes no RPDO before
-        the next SYNC (or the end) is not a collect of its loop: the one of bring-up (the drives'
-        first cycle, before 0x6061 is read back) and the last one of its shutdown."""
+        before `first_sync` are not the firmware's, nor those before its first RPDO (bring-up's: the
+        drives' first cycle in operational, before 0x6061 is read back; the tick that ends bring-up
+        writes the first RPDO without a SYNC of its own, and its collect waits for nothing). A SYNC
+        after which the master writes no RPDO before the next SYNC (or the end) is not a collect of
+        its loop either: the last one of its shutdown."""
         want = [(n, p) for n in nodes for p in ("TPDO1", "TPDO2")]
         out, k, seen, by_deadline, extra, collecting, t_sync = {}, 0, set(), set(), 0, False, 0.0
+        written = False  # an RPDO went out: the loop runs
 
         def close():  # at the cycle's first RPDO
             if k >= first_sync:
@@ -389,10 +392,14 @@ class Timeline:
                           "missing_by_deadline": [w for w in want if w not in by_deadline], "extra": extra}
 
         for t, kk, can_id, d in self.frames:
-            if can_id == SYNC:
+            if can_id == SYNC and not written:
+                k = kk
+            elif can_id == SYNC:
                 k, seen, by_deadline, extra, collecting, t_sync = kk, set(), set(), 0, True, t
-            elif collecting and RPDO1 < can_id <= RPDO1 + 0x7F:
-                close()
+            elif RPDO1 < can_id <= RPDO1 + 0x7F:
+                written = True
+                if collecting:
+                    close()
                 collecting = False
             elif collecting and (TPDO1 < can_id <= TPDO1 + 0x7F or TPDO2 < can_id <= TPDO2 + 0x7F):
                 n = can_id & 0x7F

@@ -320,12 +320,18 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
     DriveView& v = views_[static_cast<std::size_t>(d)];
     v.nmt = hb.state;
     v.last_heartbeat = now();
-    v.heartbeat_lost = false;
     if (hb.state == NmtState::boot_up) {
+      // A drive that boots again once it was being configured has lost what
+      // it was told: during bring-up that fails it, after it the drive stays
+      // lost (its later heartbeats do not make it good again).
+      if (v.booted && (phase_ == Phase::configuring || phase_ == Phase::starting)) {
+        fail(MasterError::no_boot_up, d, "booted again during configuration (its settings are lost)");
+        return;
+      }
       v.booted = true;
-      // A drive that boots again after bring-up has lost its configuration.
-      if (phase_ == Phase::done) v.heartbeat_lost = true;
+      if (phase_ == Phase::done) v.rebooted = true;
     }
+    v.heartbeat_lost = v.rebooted;
     return;
   }
   Emergency e;
@@ -373,7 +379,8 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
       if (s.check == 2) ok = (m.value & s.value) == s.value;
       if (s.check == 3) ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
       if (s.check == 4) ok = m.value == (expected = c.counts_per_turn);
-      if (s.check == 7) ok = as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
+      if (s.check == 7)  // INTEGER8: one byte, or no size indicated
+        ok = (m.size == 0 || m.size == 1) && as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
       if (!ok && s.check == 7) {
         std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
                       s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
@@ -418,7 +425,11 @@ void CanOpenMaster::sync(TimeNs) {
     const TimeNs t = now();
     bool all = true;
     for (int d = 0; d < config_.drives; ++d) all = all && started_[static_cast<std::size_t>(d)];
-    if (all || (start_syncs_ > 0 && t - last_start_sync_ < 10 * config_.period)) return;
+    // Repeated no faster than a quarter of the SDO timeout: a drive's first
+    // cycle in operational can take tens of ms, and every extra SYNC is a
+    // cycle it would run and answer later.
+    const TimeNs repeat = 10 * config_.period > config_.sdo_timeout / 4 ? 10 * config_.period : config_.sdo_timeout / 4;
+    if (all || (start_syncs_ > 0 && t - last_start_sync_ < repeat)) return;
     for (int b = 0; b < config_.buses; ++b) send(b, encode_sync(), t + config_.period / 2);
     ++start_syncs_;
     last_start_sync_ = t;
@@ -528,12 +539,17 @@ CanOpenMaster::ShutDown CanOpenMaster::shut_down(TimeNs deadline) {
   ShutDown r;
   request_ = DriveRequest::disable;
   const std::array<double, kMaxDrives> zero{};
+  // Up to four attempts: each waits a quarter of the time for the TPDOs.
+  const TimeNs t0 = now();
+  const TimeNs attempt = (deadline - t0) / 4 > config_.period ? (deadline - t0) / 4 : config_.period;
   while (phase_ == Phase::done && !bus_off_) {
     const TimeNs t = now();
+    poll(t);             // the firmware's heartbeat goes on; lost drives are known
     write(zero.data());  // controlword toward switch on disabled, zero torque
     sync(t);             // ... applied at this SYNC
     // Their TPDOs (not a collect of the loop: not in stats().reads / timeouts).
-    for (int b = 0; b < config_.buses; ++b) drain(deadline, b, true);
+    const TimeNs wait_until = t + attempt < deadline ? t + attempt : deadline;
+    for (int b = 0; b < config_.buses; ++b) drain(wait_until, b, true);
     synced_ = false;
     ++r.cycles;
     r.disabled = true;

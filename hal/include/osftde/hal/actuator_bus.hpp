@@ -7,7 +7,9 @@
 //   void request(DriveRequest r);                     enable / quick_stop / disable / shutdown:
 //                                                     carried to the drives by the next write()
 //   DriveSummary drives() const;                      what the drives last reported
-//   void sync(TimeNs release);                        at the tick's release (CANopen SYNC)
+//   void sync(TimeNs release);                        at the tick's release (CANopen SYNC), every
+//                                                     tick, bring-up included (CANopen: the drives'
+//                                                     first SYNC after NMT start is part of it)
 //   BusResult collect(JointSample<Scalar, N>& out, TimeNs deadline);
 //                                                     this cycle's samples, waiting no later
 //                                                     than `deadline` (the bus's own clock)

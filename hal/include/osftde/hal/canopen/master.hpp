@@ -78,7 +78,8 @@ struct DriveView {
   std::int32_t position = 0, velocity = 0;
   std::int16_t torque_actual = 0;
   TimeNs last_heartbeat = 0;
-  bool heartbeat_lost = false;
+  bool heartbeat_lost = false;  // its heartbeat timed out, or it booted again after bring-up
+  bool rebooted = false;        // booted again after bring-up: lost for good (its configuration is gone)
   std::uint16_t last_emcy = 0;
   std::uint32_t emcy_count = 0;
   bool configured = false;
@@ -127,9 +128,9 @@ class CanOpenMaster {
   // the brake on), then NMT pre-operational to all. A drive applies an RPDO
   // only at the next SYNC, so the disable goes out as write + SYNC, then the
   // TPDOs are awaited (until every drive whose heartbeat is not lost has sent
-  // them, at most until `deadline`, the bus's clock); again one period later
-  // while a drive that answered is not yet switch on disabled (or fault),
-  // until `deadline` or a bus is off. Without it a drive that was still in quick stop
+  // them, at most a quarter of the time to `deadline`, the bus's clock); again
+  // one period later while a drive is not yet switch on disabled (or fault),
+  // until `deadline` or a bus is off. poll() runs in each attempt. Without it a drive that was still in quick stop
   // active (a stop timeout; quick-stop options 5..8) would only get the NMT
   // command, which does not change its CiA 402 state.
   struct ShutDown {
