@@ -44,28 +44,30 @@ if(OSFTDE_BENCH_HAVE_CALLGRIND_H)
   target_compile_definitions(bench_cycle PRIVATE BENCH_HAVE_CALLGRIND_H=1)
 endif()
 
-# robot_cases.cpp once per (robot, family, scalar): the timed double rows with
-# the build type's flags, the counting-scalar twins at -O0 (an operation count
-# does not depend on the optimisation level, and optimising them would double
-# the build time).
+# robot_cases.cpp three times per robot: the timed double rows with the build
+# type's flags, one family per unit; the counting-scalar twins of both families
+# in one unit at -O0 (an operation count does not depend on the optimisation
+# level, and optimising them would double the build time). See robot_cases.cpp.
+function(bench_rows robot part counted prioritised gauss)
+  set(lib bench_cycle_${robot}_${part})
+  add_library(${lib} OBJECT robot_cases.cpp)
+  target_link_libraries(${lib} PRIVATE bench_cycle_deps)
+  target_compile_definitions(${lib} PRIVATE BENCH_COUNTED=${counted} BENCH_PRIORITISED=${prioritised}
+                                            BENCH_GAUSS=${gauss})
+  if(NOT robot STREQUAL "panda")
+    target_compile_definitions(${lib} PRIVATE BENCH_PLANAR_N=${robot})
+  endif()
+  if(counted)
+    target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} -O0)
+  else()
+    target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
+  endif()
+  target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:${lib}>)
+endfunction()
 foreach(robot 2 3 5 7 12 panda)
-  foreach(gauss 0 1)
-    foreach(counted 0 1)
-      set(lib bench_cycle_${robot}_${gauss}${counted})
-      add_library(${lib} OBJECT robot_cases.cpp)
-      target_link_libraries(${lib} PRIVATE bench_cycle_deps)
-      target_compile_definitions(${lib} PRIVATE BENCH_GAUSS=${gauss} BENCH_COUNTED=${counted})
-      if(NOT robot STREQUAL "panda")
-        target_compile_definitions(${lib} PRIVATE BENCH_PLANAR_N=${robot})
-      endif()
-      if(counted)
-        target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} -O0)
-      else()
-        target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
-      endif()
-      target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:${lib}>)
-    endforeach()
-  endforeach()
+  bench_rows(${robot} prioritised 0 1 0)
+  bench_rows(${robot} gauss 0 0 1)
+  bench_rows(${robot} counted 1 1 1)
 endforeach()
 
 # The peers: the OSF law on a general-purpose dynamics library a user might

@@ -101,7 +101,8 @@ struct PandaRobot;
 
 // Append a robot's rows on scalar S (double = timed, Counted = the
 // FLOP-counting twins): the prioritised controllers, and the Gauss-principle
-// ones. robot_cases.cpp, compiled once per (robot, family, scalar).
+// ones. robot_cases.cpp, compiled per robot: twice for the timed rows (one
+// family each), once for the counting twins of both.
 template <typename S, typename Robot>
 void add_cases(CaseList& out);
 template <typename S, typename Robot>

@@ -1,13 +1,16 @@
-// The rows of one robot on one scalar, one family per translation unit. CMake
-// compiles this file once per (robot, family, scalar): -DBENCH_PLANAR_N=N (a
-// planar chain; absent: the Panda), -DBENCH_GAUSS=0 (the prioritised
-// controllers) or 1 (the Gauss-principle ones), -DBENCH_COUNTED=0 (double, the
-// timed rows, release flags) or 1 (the counting-scalar twins, -O0: a count
-// does not depend on the optimisation level). Small translation units keep
-// each compile's memory bounded and let the two cores share the work; the
-// split by family also keeps GCC 12 -O3 from a -Wmaybe-uninitialized false
-// positive on GaussController::step's metric switch that the inlining context
-// of a combined unit triggers (planar n = 2).
+// The rows of one robot on one scalar. CMake compiles this file per robot
+// (-DBENCH_PLANAR_N=N: a planar chain; absent: the Panda) three times: the
+// timed double rows with the release flags, -DBENCH_COUNTED=0, once per family
+// (-DBENCH_PRIORITISED=1: the prioritised controllers; -DBENCH_GAUSS=1: the
+// Gauss-principle ones), and the counting-scalar twins of both families in one
+// unit, -DBENCH_COUNTED=1 -DBENCH_PRIORITISED=1 -DBENCH_GAUSS=1, at -O0 (a
+// count does not depend on the optimisation level). Most of a unit's compile
+// time is instantiating the robot's model, tasks and Eigen kernels, which both
+// families share: one counting unit per robot costs about 70 % of two. The
+// timed families stay apart: that lets the two cores share the work, and keeps
+// GCC 12 -O3 from a -Wmaybe-uninitialized false positive on
+// GaussController::step's metric switch that the inlining context of a
+// combined unit triggers (planar n = 2).
 //
 // Rows, prioritised: osftde, osf, pseudo_inverse x k = 1, 2, 3 (k = 3: + joint
 // posture as a level); on the Panda also osftde, osf at 2b (position +
@@ -34,7 +37,7 @@ void add(CaseList& out, const std::shared_ptr<const Inputs<S, R>>& in) {
   out.push_back(std::make_unique<ControllerCase<S, K, Behaviour, R, Tasks...>>(in));
 }
 
-#if !BENCH_GAUSS
+#if BENCH_PRIORITISED
 template <typename S, typename R>
 void add_cases(CaseList& out) {
   using P = typename R::Position;
@@ -56,7 +59,8 @@ void add_cases(CaseList& out) {
   }
 }
 template void add_cases<BENCH_SCALAR, BENCH_ROBOT>(CaseList&);
-#else
+#endif
+#if BENCH_GAUSS
 template <typename S, typename R>
 void add_gauss_cases(CaseList& out) {
   using P = typename R::Position;
