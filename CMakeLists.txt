@@ -37,6 +37,7 @@ if(OSFTDE_EIGEN_NAN_INIT)
 endif()
 
 include(cmake/warnings.cmake)
+include(cmake/host_isa.cmake)  # OSFTDE_HOST_ISA: baseline (SSE2) or x86-64-v3 (AVX2 + FMA)
 
 add_subdirectory(core)
 add_subdirectory(hal)

@@ -158,8 +158,12 @@ Vec<Scalar, 6> tool_jdot_qdot(const SpatialChain<Scalar, N>& m, const SpatialKin
   std::array<Vec3<Scalar>, N> w, dw, a;
   detail::spatial_forward_pass<Scalar, N>(m, k, qd, Vec<Scalar, N>::Zero().eval(), Vec3<Scalar>::Zero().eval(), w, dw, a);
   const Vec3<Scalar> r = k.tool_position - k.origin[N - 1];
+  // Fixed-size halves, not a comma initialiser: that writes through a block of
+  // run-time size, whose unreachable 4-wide loop GCC 12 reports as an
+  // out-of-bounds read (-Warray-bounds) once AVX is on (OSFTDE_HOST_ISA).
   Vec<Scalar, 6> out;
-  out << a[N - 1] + dw[N - 1].cross(r) + w[N - 1].cross(w[N - 1].cross(r)), dw[N - 1];
+  out.template head<3>() = a[N - 1] + dw[N - 1].cross(r) + w[N - 1].cross(w[N - 1].cross(r));
+  out.template tail<3>() = dw[N - 1];
   return out;
 }
 
