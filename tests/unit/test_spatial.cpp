@@ -221,6 +221,49 @@ TEST(Spatial, ForwardKinematicsEqualsHomogeneousTransformChain) {
   check_forward_kinematics_against_transforms(mixed_chain(), 79);
 }
 
+// A controller decides forward kinematics' per-joint paths once, when it is
+// built (prepare_task_context); the result must be that of deciding them at
+// every call, bit for bit, and a context planned for one model must not apply
+// that plan to another.
+template <int N>
+void check_planned_context_matches_unplanned(const SpatialChain<double, N>& m, const SpatialChain<double, N>& other,
+                                             unsigned seed) {
+  std::mt19937 rng(seed);
+  SpatialTaskContext<double, N> planned;
+  prepare_task_context(m, planned);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vec<double, N> q = random_vec<N>(rng, -3.0, 3.0);
+    const Vec<double, N> qd = random_vec<N>(rng, -1.5, 1.5);
+    SpatialTaskContext<double, N> unplanned;
+    update_task_context(m, q, qd, true, planned);
+    update_task_context(m, q, qd, true, unplanned);
+    CHECK(max_abs_diff(planned.jacobian, unplanned.jacobian) == 0.0);
+    CHECK(max_abs_diff(planned.jdot_qdot, unplanned.jdot_qdot) == 0.0);
+    CHECK(max_abs_diff(planned.kin.tool_rotation, unplanned.kin.tool_rotation) == 0.0);
+    CHECK(max_abs_diff(planned.kin.tool_position, unplanned.kin.tool_position) == 0.0);
+    SpatialTaskContext<double, N> other_unplanned;
+    update_task_context(other, q, qd, true, planned);  // planned for m, not for other
+    update_task_context(other, q, qd, true, other_unplanned);
+    CHECK(max_abs_diff(planned.kin.tool_position, other_unplanned.kin.tool_position) == 0.0);
+    CHECK(max_abs_diff(planned.jacobian, other_unplanned.jacobian) == 0.0);
+  }
+}
+
+TEST(Spatial, PlannedForwardKinematicsEqualsPerCallDecisions) {
+  // The mixed chain (prismatic joints, skewed axes) and a Panda whose every
+  // other joint slides along a skewed axis: every path of forward_kinematics.
+  auto changed = models::panda<double>();
+  for (int i = 0; i < 7; i += 2) {
+    changed.type[std::size_t(i)] = JointType::prismatic;
+    changed.axis[std::size_t(i)] = Vec3<double>(0.2, -0.3, 1.0).normalized();
+  }
+  check_planned_context_matches_unplanned(models::panda<double>(), changed, 80);
+  check_planned_context_matches_unplanned(changed, models::panda<double>(), 81);
+  auto mixed_z = mixed_chain();
+  mixed_z.axis[0] = Vec3<double>::UnitZ();
+  check_planned_context_matches_unplanned(mixed_chain(), mixed_z, 82);
+}
+
 TEST(Spatial, OrientationErrorIsTheRotationBetweenFrames) {
   const Vec3<double> a(0.3, -0.2, 0.5), d(-0.1, 0.4, 0.2);
   const Vec3<double> e = ToolOrientationTask::error(d, a);

@@ -21,6 +21,10 @@ struct PlanarTaskContext {
   Vec<Scalar, 3> jdot_qdot = Vec<Scalar, 3>::Zero();          // of the pose; only when requested
 };
 
+// The planar chain's kinematics has no per-joint decisions to make in advance.
+template <typename Scalar, int N>
+void prepare_task_context(const PlanarChain<Scalar, N>&, PlanarTaskContext<Scalar, N>&) {}
+
 template <typename Scalar, int N>
 void update_task_context(const PlanarChain<Scalar, N>& model, const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                          bool with_jdot_qdot, PlanarTaskContext<Scalar, N>& ctx) {

@@ -70,12 +70,34 @@ bool is_unit_z(const Vec3<Scalar>& a) {
 }
 }  // namespace detail
 
+// The path forward kinematics takes at each joint depends on the model's
+// constants only. A controller decides it once, when it is built, from its own
+// copy of the model (prepare_task_context, spatial_tasks.hpp); the plain
+// forward_kinematics(m, q, k) decides it at every call. Both then run the same
+// arithmetic.
+template <int N>
+struct ForwardKinematicsPlan {
+  std::array<bool, N> revolute{};  // else prismatic
+  std::array<bool, N> along_z{};   // axis[i] = +z of the joint frame
+};
+
+template <typename Scalar, int N>
+ForwardKinematicsPlan<N> plan_forward_kinematics(const SpatialChain<Scalar, N>& m) {
+  ForwardKinematicsPlan<N> plan;
+  for (int i = 0; i < N; ++i) {
+    plan.revolute[i] = m.type[i] == JointType::revolute;
+    plan.along_z[i] = detail::is_unit_z(m.axis[i]);
+  }
+  return plan;
+}
+
 // Forward kinematics. A joint axis along +z of its joint frame (modified DH,
 // and most URDFs) takes a fast path: R Rot_z(theta) only mixes R's first two
 // columns, and the world axis is R's third column (12 multiplications instead
 // of the 45 of the general Rodrigues rotation and its product).
 template <typename Scalar, int N>
-void forward_kinematics(const SpatialChain<Scalar, N>& m, const Vec<Scalar, N>& q, SpatialKinematics<Scalar, N>& k) {
+void forward_kinematics(const SpatialChain<Scalar, N>& m, const ForwardKinematicsPlan<N>& plan,
+                        const Vec<Scalar, N>& q, SpatialKinematics<Scalar, N>& k) {
   using std::cos;
   using std::sin;
   Mat3<Scalar> r = Mat3<Scalar>::Identity();
@@ -83,14 +105,14 @@ void forward_kinematics(const SpatialChain<Scalar, N>& m, const Vec<Scalar, N>& 
   for (int i = 0; i < N; ++i) {
     const Mat3<Scalar> r_joint_frame = r * m.tree_rotation[i];
     Vec3<Scalar> o = p + r * m.tree_translation[i];
-    const bool along_z = detail::is_unit_z(m.axis[i]);
+    const bool along_z = plan.along_z[i];
     const Vec3<Scalar> z = along_z ? Vec3<Scalar>(r_joint_frame.col(2)) : Vec3<Scalar>(r_joint_frame * m.axis[i]);
-    if (m.type[i] == JointType::revolute && along_z) {
+    if (plan.revolute[i] && along_z) {
       const Scalar c = cos(q(i)), s = sin(q(i));
       r.col(0) = c * r_joint_frame.col(0) + s * r_joint_frame.col(1);
       r.col(1) = c * r_joint_frame.col(1) - s * r_joint_frame.col(0);
       r.col(2) = r_joint_frame.col(2);
-    } else if (m.type[i] == JointType::revolute) {
+    } else if (plan.revolute[i]) {
       r = r_joint_frame * Eigen::AngleAxis<Scalar>(q(i), m.axis[i]).toRotationMatrix();
     } else {
       r = r_joint_frame;
@@ -103,6 +125,11 @@ void forward_kinematics(const SpatialChain<Scalar, N>& m, const Vec<Scalar, N>& 
   }
   k.tool_rotation = r * m.tool_rotation;
   k.tool_position = p + r * m.tool_translation;
+}
+
+template <typename Scalar, int N>
+void forward_kinematics(const SpatialChain<Scalar, N>& m, const Vec<Scalar, N>& q, SpatialKinematics<Scalar, N>& k) {
+  forward_kinematics(m, plan_forward_kinematics(m), q, k);
 }
 
 // 6 x N geometric Jacobian of the tool frame: rows 0-2 linear velocity of the

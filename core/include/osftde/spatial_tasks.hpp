@@ -24,13 +24,30 @@ struct SpatialTaskContext {
   Vec<Scalar, N> q = Vec<Scalar, N>::Zero();
   Mat<Scalar, 6, N> jacobian = Mat<Scalar, 6, N>::Zero();  // tool, rows: linear then angular
   Vec<Scalar, 6> jdot_qdot = Vec<Scalar, 6>::Zero();       // only when requested
+  // Forward kinematics' per-joint decisions, made once for the model at
+  // planned_model (prepare_task_context); any other model is decided per call.
+  ForwardKinematicsPlan<N> plan{};
+  const SpatialChain<Scalar, N>* planned_model = nullptr;
 };
+
+// A controller calls this once, when it is built, with the model it keeps (and
+// never changes): update_task_context then skips forward kinematics' per-joint
+// decisions for that model.
+template <typename Scalar, int N>
+void prepare_task_context(const SpatialChain<Scalar, N>& model, SpatialTaskContext<Scalar, N>& ctx) {
+  ctx.plan = plan_forward_kinematics(model);
+  ctx.planned_model = &model;
+}
 
 template <typename Scalar, int N>
 void update_task_context(const SpatialChain<Scalar, N>& model, const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                          bool with_jdot_qdot, SpatialTaskContext<Scalar, N>& ctx) {
   ctx.q = q;
-  forward_kinematics(model, q, ctx.kin);
+  if (ctx.planned_model == &model) {
+    forward_kinematics(model, ctx.plan, q, ctx.kin);
+  } else {
+    forward_kinematics(model, q, ctx.kin);
+  }
   ctx.jacobian = tool_jacobian(model, ctx.kin);
   if (with_jdot_qdot) {
     ctx.jdot_qdot = tool_jdot_qdot(model, ctx.kin, qd);

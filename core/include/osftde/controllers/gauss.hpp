@@ -44,7 +44,9 @@ class GaussController : public ControllerBase<Model, Tasks...> {
     PseudoInverseSettings<Scalar> pseudo_inverse{};
   };
 
-  explicit GaussController(const Config& config) : Base(config.torque_limit), config_(config) {}
+  explicit GaussController(const Config& config) : Base(config.torque_limit), config_(config) {
+    prepare_task_context(config_.model, context_);
+  }
 
   const Config& config() const { return config_; }
   const Context& context() const { return context_; }

@@ -41,7 +41,9 @@ class OsfController : public ControllerBase<Model, Tasks...> {
     NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
   };
 
-  explicit OsfController(const Config& config) : Base(config.torque_limit), config_(config) {}
+  explicit OsfController(const Config& config) : Base(config.torque_limit), config_(config) {
+    prepare_task_context(config_.inertia_model, stack_.context);
+  }
 
   const Stack& stack() const { return stack_; }
 

@@ -72,7 +72,9 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   explicit OsftdeController(const Config& config)
       : Base(config.torque_limit),
         config_(config),
-        nominal_inertia_valid_(valid_nominal_inertia_inverse(config.nominal_inertia_inverse, nominal_inertia_)) {}
+        nominal_inertia_valid_(valid_nominal_inertia_inverse(config.nominal_inertia_inverse, nominal_inertia_)) {
+    prepare_task_context(config_.kinematics, stack_.context);
+  }
 
   bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
 

@@ -33,7 +33,9 @@ class PseudoInverseController : public ControllerBase<Model, Tasks...> {
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
   };
 
-  explicit PseudoInverseController(const Config& config) : Base(config.torque_limit), config_(config) {}
+  explicit PseudoInverseController(const Config& config) : Base(config.torque_limit), config_(config) {
+    prepare_task_context(config_.model, stack_.context);
+  }
 
   StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
 
