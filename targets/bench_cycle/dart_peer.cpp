@@ -18,6 +18,15 @@
 // getCoriolisAndGravityForces, the tool's pose, linear / angular Jacobians and
 // their classic derivatives from the EndEffector, A from getMassMatrix (only
 // with the posture behaviour).
+// GCC 12 with AVX (OSFTDE_HOST_ISA=x86-64-v3) reports -Warray-bounds inside
+// Eigen's 4-wide packet loads where the dynamic-size vectors of peer_osf.hpp
+// (the peers' own style) are assigned from fixed 3-vectors: the 4-wide loop
+// it warns about is unreachable at run-time size 3, a false positive of the
+// optimiser (as for the float instances in core/CMakeLists.txt). For this
+// translation unit only; -Werror stays on for every other warning.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#endif
 #include <string>
 
 #include <dart/config.hpp>
