@@ -195,8 +195,18 @@ struct Outcome {
 // slow file system): the loop quick-stopped the drives (or disabled them after
 // a stop timeout); every drive to switch on disabled by write + SYNC, then NMT
 // pre-operational. Normally one cycle; half a second at most.
-osftde::hal::canopen::CanOpenMaster::ShutDown shut_down(osftde::hal::canopen::CanOpenMaster& master) {
-  return master.shut_down(master.now() + 500 * osftde::hal::kNsPerMs);
+// Then what every scenario's run leaves in the Outcome.
+template <typename BusResult>
+Outcome after_run(osftde::hal::canopen::CanOpenMaster& master, const BusResult& r, std::uint64_t expected_cycles,
+                  bool faulted, bool safe_stop) {
+  Outcome out;
+  out.down = master.shut_down(master.now() + 500 * osftde::hal::kNsPerMs);
+  out.loop = r.loop;
+  out.running_cycles = r.running_cycles;
+  out.expected_cycles = expected_cycles;
+  out.faulted = faulted;
+  out.safe_stop = safe_stop;
+  return out;
 }
 
 // Largest |difference| of columns [first, last] over two runs' rows (q, qd, tau).
@@ -234,13 +244,8 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
   sim::BusCaseResult ref;
   if (opt.compare) ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true, opt.drive_delay);
   const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
-  Outcome out;
-  out.down = shut_down(master);
-  out.loop = r.loop;
-  out.running_cycles = r.running_cycles;
-  out.expected_cycles = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1;
-  out.faulted = r.paper.faulted;
-  out.safe_stop = r.paper.safe_stop;
+  Outcome out = after_run(master, r, static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1,
+                          r.paper.faulted, r.paper.safe_stop);
   out.metrics_text = format("OSFTDE over CAN, paper scenario: max EE deviation %.3f mm, max orientation error %.3f deg",
                             r.paper.max_ee_deviation_m * 1e3, r.paper.max_orientation_error_deg);
   out.metrics_json = format("\"max_ee_deviation_m\": %.9g, \"max_orientation_error_deg\": %.9g",
@@ -285,14 +290,9 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
                                                     true, opt.drive_delay);
   const sim::FigureEightBusResult r =
       sim::run_figure_eight_osftde_over_can(master, err, opt.cycle_time, opt.end_time, o, nominal, true, opt.realtime, bo);
-  Outcome out;
-  out.down = shut_down(master);
-  out.loop = r.loop;
-  out.running_cycles = r.running_cycles;
   const double end_time = opt.end_time > 0.0 ? opt.end_time : o.settle_time + o.ramp_time + o.scored_cycles * opt.cycle_time;
-  out.expected_cycles = static_cast<std::uint64_t>(std::llround(end_time / o.period)) + 1;
-  out.faulted = r.eight.faulted;
-  out.safe_stop = r.eight.safe_stop;
+  Outcome out = after_run(master, r, static_cast<std::uint64_t>(std::llround(end_time / o.period)) + 1, r.eight.faulted,
+                          r.eight.safe_stop);
   out.metrics_text = format("OSFTDE over CAN, figure eight: RMS tool error %.3f mm, max %.3f mm (scored part)",
                             r.eight.rms_error_m * 1e3, r.eight.max_error_m * 1e3);
   out.metrics_json = format("\"rms_error_m\": %.9g, \"max_error_m\": %.9g", r.eight.rms_error_m, r.eight.max_error_m);
