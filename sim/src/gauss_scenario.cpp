@@ -433,7 +433,9 @@ FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::Jo
   SpatialPlant<double, 7> plant = make_plant(models, o);
   InProcessBus<double, 7, SpatialPlant<double, 7>> inner(plant);
   JointMapBus<InProcessBus<double, 7, SpatialPlant<double, 7>>> bus(inner, map, torque_delay);
-  return run_osftde_on_bus(bus, e, cycle_time, end_time, o, nominal, keep_rows, /*realtime=*/false, BusCaseOptions{});
+  BusCaseOptions b;
+  b.actuation_delay = torque_delay;  // as in run_paper_osftde_joint_mapped
+  return run_osftde_on_bus(bus, e, cycle_time, end_time, o, nominal, keep_rows, /*realtime=*/false, b);
 }
 
 }  // namespace osftde::sim

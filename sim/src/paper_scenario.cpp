@@ -246,14 +246,16 @@ BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, Pap
 
 BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
                                             const PaperScenarioOptions& o, const NominalInertia& nominal,
-                                            bool keep_rows, int torque_delay) {
+                                            bool keep_rows, int torque_delay, int told_delay) {
   const PaperCaseModels models = paper_case_models(e, o.relative_error);
   PlanarPlant<double, 3> plant = make_plant(models, o);
   InProcessBus<double, 3, PlanarPlant<double, 3>> inner(plant);
   JointMapBus<InProcessBus<double, 3, PlanarPlant<double, 3>>> bus(inner, map, torque_delay);
   PaperScenarioOptions virtual_time = o;
   virtual_time.realtime = false;
-  return run_osftde_on_bus(bus, e, virtual_time, nominal, keep_rows, BusCaseOptions{});
+  BusCaseOptions b;
+  b.actuation_delay = told_delay >= 0 ? told_delay : torque_delay;  // which torque acted when
+  return run_osftde_on_bus(bus, e, virtual_time, nominal, keep_rows, b);
 }
 
 }  // namespace osftde::sim

@@ -29,8 +29,9 @@
 // through the same joint map and exits non-zero when a measured position
 // differs by more than --tolerance (default 0: the two must be identical);
 // --drive-delay 1 when the drives actuate a torque at the next SYNC
-// (drive_emulator --rpdo-delay 1, as real CiA 402 drives): the in-process run
-// then holds each torque back one cycle too.
+// (drive_emulator --rpdo-delay 1, as real CiA 402 drives): the control task
+// then books each torque as acting one cycle later (the time-delay estimate's
+// timing contract), and the in-process run holds each torque back one cycle too.
 //
 // Writes DIR/hil_<controller>_<model error>.csv (the scenario's columns,
 // measured; figure_eight: hil_<robot>_figure_eight_<controller>_<error>.csv)
@@ -68,7 +69,7 @@ struct Options {
   bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
   bool timing_step = true;  // --no-step: the exchange alone, without the shipped control step
   int drives = 0, cycles = 1000;
-  int drive_delay = 0;  // --drive-delay 1: the drives actuate at the next SYNC (compare accordingly)
+  int drive_delay = 0;  // --drive-delay 1: the drives actuate at the next SYNC (the estimate and the comparison know)
   std::string environment = "native";
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
@@ -402,6 +403,7 @@ int main(int argc, char** argv) {
   if (!(opt.stop_timeout_ms > 0.0)) usage("--stop-timeout-ms must be > 0");
   bo.stop_timeout = static_cast<hal::TimeNs>(opt.stop_timeout_ms * 1e6);
   bo.stop = &g_stop;
+  bo.actuation_delay = opt.drive_delay;  // the drives actuate at the next SYNC: the estimate must know
   bo.report = opt.realtime ? stdout : nullptr;
   const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo) : run_figure_eight(opt, master, map, bo);
 

@@ -3,6 +3,7 @@
 // virtual time, no threads, no kernel. The HIL checks (tests/hil) run the
 // same pair over vcan with the real SocketCAN driver.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "osftde/hal/canopen/master.hpp"
@@ -106,17 +107,19 @@ sim::PaperScenarioOptions short_options(double duration) {
 
 // The short case over the master.
 sim::BusCaseResult run_short_case(hal::canopen::CanOpenMaster& master, double duration,
-                                  hal::TimeNs collect_timeout = 5 * kNsPerMs) {
+                                  hal::TimeNs collect_timeout = 5 * kNsPerMs, int actuation_delay = 0) {
   sim::BusCaseOptions b;
   b.collect_timeout = collect_timeout;
+  b.actuation_delay = actuation_delay;
   return sim::run_paper_osftde_over_can(master, sim::PaperModelError::none, short_options(duration), paper_nominal(),
                                         true, b);
 }
 
 // The short case in-process through the joint map (torque_delay: JointMapBus).
-sim::BusCaseResult run_short_case_in_process(const sim::RobotJointMap& map, double duration, int torque_delay = 0) {
+sim::BusCaseResult run_short_case_in_process(const sim::RobotJointMap& map, double duration, int torque_delay = 0,
+                                             int told_delay = -1) {
   return sim::run_paper_osftde_joint_mapped(map.channel.data(), sim::PaperModelError::none, short_options(duration),
-                                            paper_nominal(), true, torque_delay);
+                                            paper_nominal(), true, torque_delay, told_delay);
 }
 
 // Largest |a - b| over columns first..last of two runs' rows (over the rows both have).
@@ -295,10 +298,13 @@ TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithO
   // torque the firmware computes in cycle k acts one period later than on the
   // in-process bus. The emulator with rpdo_delay 1 and the in-process run
   // through a joint map that holds each torque back one cycle are again the
-  // same system; the delay itself changes the run (and costs accuracy).
+  // same system; the delay itself changes the run. The control task is told
+  // (actuation_delay 1), as the in-process run is: the estimate takes the
+  // torque that acted over the last period, the one written the cycle before
+  // (the accuracy: the next test).
   Rig rig(/*rpdo_delay=*/1);
   auto master = rig.make_master();
-  const sim::BusCaseResult can = run_short_case(master, 0.6);
+  const sim::BusCaseResult can = run_short_case(master, 0.6, 5 * kNsPerMs, /*actuation_delay=*/1);
   const sim::BusCaseResult delayed = run_short_case_in_process(rig.map, 0.6, /*torque_delay=*/1);
   const sim::BusCaseResult prompt = run_short_case_in_process(rig.map, 0.6);
   CHECK(can.loop.stop_reason == hal::SafeStopReason::requested);
@@ -306,9 +312,28 @@ TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncEqualTheInProcessRunWithO
   CHECK_EQUAL(delayed.paper.rows.size(), can.paper.rows.size());
   DOUBLES_EQUAL(0.0, max_row_difference(delayed.paper.rows, can.paper.rows, 1, 9), 0.0);
   CHECK(max_row_difference(prompt.paper.rows, can.paper.rows, 1, 9) > 1e-6);
-  // Still tracking (OSFTDE's estimate absorbs the delay as a disturbance), within a millimetre.
-  CHECK(can.paper.max_ee_deviation_m < 1e-3);
   CHECK(!can.paper.faulted);
+}
+
+TEST(MasterWithEmulator, DrivesThatActuateAtTheNextSyncCostNothingOnceTheEstimateIsTold) {
+  // The whole paper scenario (1 s hold, 4 s swing) through the joint map:
+  // with drives one SYNC late the estimate not told takes the torque it
+  // computed for the one that acted and is ten times off the prompt drives'
+  // max EE deviation; told (ControlTask::Config::actuation_delay = 1, the
+  // firmware's --drive-delay 1), it is not worse than with prompt drives.
+  Rig rig;
+  auto run = [&](int torque_delay, int told_delay) {
+    return sim::run_paper_osftde_joint_mapped(rig.map.channel.data(), sim::PaperModelError::none,
+                                              sim::PaperScenarioOptions{}, paper_nominal(), false, torque_delay,
+                                              told_delay);
+  };
+  const sim::BusCaseResult prompt = run(0, 0), told = run(1, 1), not_told = run(1, 0);
+  std::printf("\n  max EE deviation: prompt drives %.4f mm; drives one SYNC late: told %.4f mm, not told %.4f mm\n",
+              prompt.paper.max_ee_deviation_m * 1e3, told.paper.max_ee_deviation_m * 1e3,
+              not_told.paper.max_ee_deviation_m * 1e3);
+  CHECK(!told.paper.faulted && !told.paper.safe_stop);
+  CHECK(told.paper.max_ee_deviation_m <= prompt.paper.max_ee_deviation_m);
+  CHECK(not_told.paper.max_ee_deviation_m > 5 * prompt.paper.max_ee_deviation_m);
 }
 
 TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {

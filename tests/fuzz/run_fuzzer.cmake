@@ -14,8 +14,11 @@ if(NOT EXISTS ${FUZZER})
 endif()
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT} ${ARTIFACTS})
+# -timeout: one input taking longer is reported as a hang. 10 s, not
+# libFuzzer's usual 2: a slow input of 0.6 s took more than 2 s here once
+# when the 2-core machine ran four other builds (load 11).
 execute_process(
-  COMMAND ${FUZZER} -max_total_time=${SECONDS} -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=2
+  COMMAND ${FUZZER} -max_total_time=${SECONDS} -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=10
           -max_len=${MAX_LEN} -print_final_stats=1 -artifact_prefix=${ARTIFACTS}/ ${OUT} ${SEEDS}
   RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)

@@ -101,11 +101,12 @@ TEST(ControlTask, DriveThatStopsAnsweringLeadsToSafeStop) {
   Rig rig;
   for (int i = 0; i < 20; ++i) rig.cycle(i * kNsPerMs);
   CHECK(!rig.task.stopped());
-  CHECK(!rig.task.command().isZero(0.0));  // holding against gravity
+  const Vec<double, 3> holding = rig.task.command();
+  CHECK(!holding.isZero(0.0));  // holding against gravity
   rig.bus.drop_samples(true);
   for (int i = 20; i < 23; ++i) {
-    CHECK(rig.cycle(i * kNsPerMs).isZero(0.0));  // no sample: no torque this cycle
-    CHECK(!rig.task.stopped());                  // up to 3 misses are tolerated
+    CHECK(rig.cycle(i * kNsPerMs) == holding);  // no sample: the last torque again (hold_last)
+    CHECK(!rig.task.stopped());                 // up to 3 misses are tolerated
   }
   rig.cycle(23 * kNsPerMs);
   CHECK(rig.task.stopped());
@@ -116,6 +117,20 @@ TEST(ControlTask, DriveThatStopsAnsweringLeadsToSafeStop) {
   rig.cycle(25 * kNsPerMs);
   CHECK(!rig.task.stopped());
   CHECK(!rig.task.command().isZero(0.0));
+}
+
+TEST(ControlTask, MissedSampleTorqueZeroCommandsNoTorqueWithoutASample) {
+  Rig rig;
+  hal::ControlTask<Bus, Osftde>::Config c;
+  c.missed_sample_torque = hal::MissedSampleTorque::zero;
+  hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, c};
+  auto cycle = [&](int i) { return task.cycle(i * kNsPerMs, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
+  for (int i = 0; i < 20; ++i) cycle(i);
+  rig.bus.drop_samples(true);
+  CHECK(cycle(20).isZero(0.0));
+  CHECK(!task.stopped());
+  rig.bus.drop_samples(false);
+  CHECK(!cycle(21).isZero(0.0));
 }
 
 TEST(ControlTask, DriveFaultLeadsToSafeStop) {

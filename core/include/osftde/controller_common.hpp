@@ -133,6 +133,9 @@ class ControllerBase {
   static constexpr int N = Model::dof;
   using References = TaskReferences<Scalar, Tasks...>;
   using Gains = TaskGains<Scalar, Tasks...>;
+  // Whether step() takes a StepInterval (the loop then says what happened
+  // since the last step); the model-based laws keep no history.
+  static constexpr bool kTakesStepInterval = false;
 
   void reset() { guard_.reset(); }
   bool faulted() const { return guard_.faulted(); }

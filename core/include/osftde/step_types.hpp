@@ -44,6 +44,20 @@ inline const char* to_string(StepStatus s) {
   return "unknown";
 }
 
+// The time-delay estimate's timing contract: what happened between the
+// previous step's sample and this one, as the loop knows it. `periods`: how
+// many control periods L apart the two samples are (1 normally; more after
+// missed samples or an overrun's skipped ticks). `applied_torque`: the mean
+// torque the drives applied over that interval, i.e. what was written (after
+// the controller's clamp), zero in cycles without a sample, the held command
+// through skipped ticks. Controllers that estimate from the past
+// (OsftdeController) take it; the model-based ones need no history.
+template <typename Scalar, int N>
+struct StepInterval {
+  int periods = 1;
+  Vec<Scalar, N> applied_torque = Vec<Scalar, N>::Zero();
+};
+
 template <typename Scalar, int N>
 struct StepOutput {
   Vec<Scalar, N> torque = Vec<Scalar, N>::Zero();  // Gamma, to be applied from now to the next step

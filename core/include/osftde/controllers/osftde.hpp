@@ -19,6 +19,20 @@
 // delayed term is evaluated as
 //   F_i(t-L) - [Lambda_bar_i J_i|prev(i)](t-L) q-ddot(t-L),
 // with Lambda_bar_i and J_i|prev(i) stored from the step that produced F_i(t-L).
+//
+// The timing contract (StepInterval): the paper takes every sample one period
+// after the last and the computed torque as the one applied. When the loop
+// says otherwise (k periods after missed samples or an overrun, a torque that
+// was clamped, zeroed or held), the estimate uses what really happened: the
+// mean acceleration over the k L elapsed, and the mean torque applied over
+// them. A torque applied that differs from the one computed, by Delta-Gamma,
+// changes the delayed task forces by [Lambda_bar_i J_i|prev(i) A_bar^-1](t-L)
+// Delta-Gamma (the forces are that projection of Gamma, by (7)), which is the
+// same as taking A_bar^-1 Delta-Gamma off q-ddot(t-L) in the delayed term; the
+// posture behaviour's joint-space estimate then adds the applied torque. So a
+// saturated torque is not fed back as if applied (anti-windup), and a gap in
+// the samples does not add back a torque the arm never received. Beyond
+// max_delay_periods the history is dropped and the step starts afresh.
 // The velocity-product part of x-ddot_i|prev(i) in (9) is kept out of the
 // delayed term and handled with the bias, below.
 //
@@ -63,6 +77,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     Gains gains{};
     Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
     NullSpacePosture<Scalar, N> posture{};     // optional behaviour in the residual null space
+    int max_delay_periods = 4;                 // longest interval the estimate bridges, in L (StepInterval)
   };
 
   // A_bar itself (for the posture behaviour) is recovered from A_bar^-1 here,
@@ -84,8 +99,19 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   }
   const Config& config() const { return config_; }
   const Stack& stack() const { return stack_; }
+  // The last step's torque before the clamp (telemetry: what the limit took off).
+  const Vec<Scalar, N>& computed_torque() const { return torque_computed_; }
 
-  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs);
+  static constexpr bool kTakesStepInterval = true;
+
+  // One period after the last step, with this controller's own last torque applied.
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs) {
+    return step(m, refs, StepInterval<Scalar, N>{1, torque_applied_});
+  }
+  // As the loop saw it: `since` says how long ago the last step's sample was
+  // and what torque the drives applied meanwhile.
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs,
+                             const StepInterval<Scalar, N>& since);
 
  private:
   // Finite, symmetric to 1e-9 of its largest entry (1e-4 in float), and
@@ -118,15 +144,16 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   Mat<Scalar, N, N> nominal_inertia_;
   bool nominal_inertia_valid_;
   Vec<Scalar, N> qd_delayed_ = Vec<Scalar, N>::Zero();                 // q-dot(t-L)
-  Vec<Scalar, N> torque_delayed_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as applied
+  Vec<Scalar, N> torque_computed_ = Vec<Scalar, N>::Zero();            // Gamma(t-L), as computed (before the clamp)
+  Vec<Scalar, N> torque_applied_ = Vec<Scalar, N>::Zero();             // Gamma(t-L), as clamped and returned
   bool have_history_ = false;
 };
 
 // Defined out of the class (not inline), so that the configurations compiled
 // once in core/src/instances_*.cpp are not instantiated again where used.
 template <typename Model, typename... Tasks>
-auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
-    -> StepOutput<Scalar, N> {
+auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs,
+                                             const StepInterval<Scalar, N>& since) -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
   if (!nominal_inertia_valid_) {
     guard_.trip(StepStatus::fault_invalid_model, out);
@@ -140,9 +167,23 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
   stack_.load_jacobians();
   stack_.hierarchy.update(config_.nominal_inertia_inverse);
 
-  const Scalar inv_period = Scalar(1) / config_.period;
-  Vec<Scalar, N> joint_acceleration_delayed = Vec<Scalar, N>::Zero();  // q-ddot(t-L)
-  if (have_history_) joint_acceleration_delayed = (m.qd - qd_delayed_) * inv_period;
+  // The interval since the last sample: k L. An interval the estimate cannot
+  // bridge (or a malformed one) drops the history: this step starts afresh.
+  // (Comparisons first: the paper's case, one period with the computed
+  // torque applied, costs no arithmetic here.)
+  const bool torque_differs = (since.applied_torque.array() != torque_computed_.array()).any();
+  if (since.periods < 1 || since.periods > config_.max_delay_periods ||
+      (torque_differs && !all_finite(since.applied_torque)))
+    have_history_ = false;
+  const Scalar inv_period = Scalar(1) / (since.periods == 1 ? config_.period : Scalar(since.periods) * config_.period);
+  Vec<Scalar, N> joint_acceleration_delayed = Vec<Scalar, N>::Zero();  // q-ddot(t-L), the mean over k L
+  if (have_history_) {
+    joint_acceleration_delayed = (m.qd - qd_delayed_) * inv_period;
+    // The torque applied differs from the one computed: the delayed forces
+    // are those of the torque applied (see the head of this file).
+    if (torque_differs)
+      joint_acceleration_delayed.noalias() -= config_.nominal_inertia_inverse * (since.applied_torque - torque_computed_);
+  }
 
   Vec<Scalar, N> tau = Vec<Scalar, N>::Zero();
   Vec<Scalar, N> higher_priority_acceleration = Vec<Scalar, N>::Zero();  // q-ddot_prev(i)
@@ -180,7 +221,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     Vec<Scalar, N> posture_force;
     if (have_history_) {
       posture_force.noalias() = nominal_inertia_ * (config_.posture.acceleration(m.q, m.qd) - joint_acceleration_delayed);
-      posture_force += torque_delayed_;
+      posture_force += torque_computed_;  // + A_bar A_bar^-1 Delta-Gamma above: the torque applied
     } else {
       posture_force.noalias() = nominal_inertia_ * config_.posture.acceleration(m.q, m.qd);
     }
@@ -189,7 +230,8 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
   qd_delayed_ = m.qd;
   have_history_ = true;
   if (!guard_.finish(tau, stack_.any_singular(), out)) have_history_ = false;
-  torque_delayed_ = out.torque;  // what the drives apply until the next step
+  torque_computed_ = tau;
+  torque_applied_ = out.torque;  // what the drives apply until the next step, unless the loop says otherwise
   return out;
 }
 

@@ -32,7 +32,10 @@ ControlLoopStats run_control_loop(Clock& clock, Bus& bus, Controller& controller
                                   std::uint64_t max_ticks, ReferenceSource&& references_at, AfterCycle&& after_cycle,
                                   TraceSink& trace, std::FILE* report = nullptr,
                                   const std::atomic<bool>* stop_flag = nullptr) {
-  ControlTask<Bus, Controller> task(bus, controller, trace, task_config);
+  // The control task's period, from the schedule (the samples' spacing).
+  typename ControlTask<Bus, Controller>::Config config = task_config;
+  config.period = schedule.tick_ns * static_cast<TimeNs>(schedule.tasks[0].period_ticks);
+  ControlTask<Bus, Controller> task(bus, controller, trace, config);
   bool ending = false;
   // The control task ends the loop it runs in; the loop's type is known only below.
   void* loop_ptr = nullptr;

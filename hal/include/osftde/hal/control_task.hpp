@@ -98,6 +98,11 @@ constexpr DriveRequest reaction_to(SafeStopReason r) {
   return DriveRequest::disable;
 }
 
+// What the task commands in a running cycle without a valid sample (before
+// max_missed_samples end the run): the last torque again, as a drive holds its
+// last set point when no new one comes, or zero (the arm sags meanwhile).
+enum class MissedSampleTorque : std::uint8_t { hold_last = 0, zero };
+
 template <typename Bus, typename Controller>
 class ControlTask {
  public:
@@ -107,10 +112,17 @@ class ControlTask {
 
   struct Config {
     int max_missed_samples = 3;
+    MissedSampleTorque missed_sample_torque = MissedSampleTorque::hold_last;
     TimeNs watchdog_timeout = 5 * kNsPerMs;
     TimeNs collect_timeout = 500 * kNsPerUs;  // after the SYNC, on the bus's clock
     TimeNs enable_timeout = 2 * kNsPerS;      // enabling -> running, on the loop's clock
     TimeNs stop_timeout = 2 * kNsPerS;        // stopping -> stopped
+    TimeNs period = kNsPerMs;                 // the control period: samples' spacing (run_control_loop sets it)
+    // Cycles from writing a torque to the drives applying it: 0, at once (the
+    // in-process bus, a drive that actuates an RPDO on receipt); 1, at the
+    // next SYNC (a CiA 301 synchronous RPDO as drives actuate it). Only the
+    // time-delay estimate reads it: it must know which torque acted when.
+    int actuation_delay = 0;
   };
 
   ControlTask(Bus& bus, Controller& controller, TraceSink& trace, const Config& config)
@@ -168,8 +180,9 @@ class ControlTask {
     if (bus_.write(command_) != BusResult::ok && mode_ == ControlMode::running) {
       stop(now, SafeStopReason::bus_rejected);
       command_.setZero();
-      bus_.write(command_);
+      bus_.write(command_);  // (a rejected command is applied as zero too)
     }
+    wrote(now);
     return command_;
   }
 
@@ -183,6 +196,7 @@ class ControlTask {
       stop(now, SafeStopReason::watchdog);
       command_.setZero();
       bus_.write(command_);
+      wrote(now);
     }
   }
 
@@ -198,6 +212,8 @@ class ControlTask {
     if (mode_ == ControlMode::bringing_up) return;
     stop_reason_ = SafeStopReason::none;
     missed_ = 0;
+    stepped_ = false;
+    last_step_torque_.setZero();
     controller_.reset();
     bus_.request(DriveRequest::enable);
     mode_ = ControlMode::enabling;
@@ -225,11 +241,15 @@ class ControlTask {
     }
     if (r != BusResult::ok || !sample.valid) {
       trace_.event(now, TraceEvent::bus_error, static_cast<std::int64_t>(r));
-      if (++missed_ > config_.max_missed_samples) stop(now, SafeStopReason::missed_samples);
+      if (++missed_ > config_.max_missed_samples) {
+        stop(now, SafeStopReason::missed_samples);
+      } else if (config_.missed_sample_torque == MissedSampleTorque::hold_last) {
+        command_ = last_step_torque_;
+      }
       return;
     }
     missed_ = 0;
-    const StepOutput<Scalar, N> out = controller_.step(sample.joints, references_at(sample.stamp));
+    const StepOutput<Scalar, N> out = step(now, sample, references_at(sample.stamp));
     last_status_ = out.status;
     if (is_fault(out.status)) {
       trace_.event(now, TraceEvent::controller_fault, static_cast<std::int64_t>(out.status));
@@ -237,6 +257,55 @@ class ControlTask {
       return;
     }
     command_ = out.torque;
+    last_step_torque_ = command_;
+  }
+
+  // The controller's step, told (where it keeps a history) what happened since
+  // its last step: how many periods apart the samples are, and the mean
+  // torque the drives held over that time (each written command weighted by
+  // how long it was held: zero in cycles without a sample, one command
+  // through skipped ticks).
+  template <typename Refs>
+  StepOutput<Scalar, N> step(TimeNs now, const JointSample<Scalar, N>& sample, const Refs& refs) {
+    if constexpr (Controller::kTakesStepInterval) {
+      StepInterval<Scalar, N> since;
+      hold(now, held_torque_);  // the torque held up to this sample
+      if (stepped_) {
+        const TimeNs elapsed = sample.stamp - last_step_stamp_;
+        since.periods = static_cast<int>((elapsed + config_.period / 2) / config_.period);
+        if (elapsed <= 0) since.periods = 0;  // not after the last sample: the controller starts afresh
+        since.applied_torque = held_periods_ > Scalar(0) ? Vec<Scalar, N>(held_integral_ / held_periods_) : held_torque_;
+      }
+      held_integral_.setZero();
+      held_periods_ = Scalar(0);
+      stepped_ = true;
+      last_step_stamp_ = sample.stamp;
+      return controller_.step(sample.joints, refs, since);
+    } else {
+      return controller_.step(sample.joints, refs);
+    }
+  }
+
+  // command_ was written at `now`: it acts from now, or from the next cycle on
+  // with an actuation delay (then the one written before acts from now).
+  void wrote(TimeNs now) {
+    if (config_.actuation_delay == 0) {
+      hold(now, command_);
+    } else {
+      hold(now, written_before_);
+      written_before_ = command_;
+    }
+  }
+
+  // Book the torque held since the last booking, then hold `torque` from `now`.
+  void hold(TimeNs now, const Vec<Scalar, N>& torque) {
+    if (held_since_ != kNever && now > held_since_) {
+      const Scalar w = Scalar(now - held_since_) / Scalar(config_.period);  // in periods: 1 exactly for one
+      held_integral_ += w * held_torque_;
+      held_periods_ += w;
+    }
+    held_torque_ = torque;
+    held_since_ = now;
   }
 
   TimeNs bus_deadline(TimeNs) const { return bus_.now() + config_.collect_timeout; }
@@ -268,6 +337,16 @@ class ControlTask {
   ControlMode mode_ = ControlMode::bringing_up;
   TimeNs mode_since_ = 0;
   int missed_ = 0;
+  // What the drives held since the controller's last step (see step()).
+  static constexpr TimeNs kNever = -1;
+  Vec<Scalar, N> last_step_torque_ = Vec<Scalar, N>::Zero();  // the controller's last torque (held on a miss)
+  Vec<Scalar, N> held_torque_ = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> written_before_ = Vec<Scalar, N>::Zero();  // actuation_delay 1: acts from the next cycle
+  TimeNs held_since_ = kNever;
+  Vec<Scalar, N> held_integral_ = Vec<Scalar, N>::Zero();  // sum of torque x periods held
+  Scalar held_periods_ = Scalar(0);
+  TimeNs last_step_stamp_ = 0;
+  bool stepped_ = false;
 };
 
 }  // namespace osftde::hal

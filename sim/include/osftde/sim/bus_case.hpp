@@ -17,6 +17,7 @@ struct BusCaseOptions {
   hal::TimeNs stop_timeout = 2 * hal::kNsPerS;  // stopping -> fault when the drives do not report standstill
   const std::atomic<bool>* stop = nullptr;
   std::FILE* report = nullptr;  // the loop's timing report (realtime runs)
+  int actuation_delay = 0;      // the drives apply a torque this many cycles after it is written (0 or 1)
 };
 
 // A control schedule of the scenarios' shape at another period: control every

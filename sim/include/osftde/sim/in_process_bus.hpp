@@ -1,8 +1,11 @@
 // The actuator bus implemented in-process over the plant (as ArduPilot's SITL
-// is one more board): every read() first advances the plant one control period
-// with the command written in the previous cycle (so a command is applied one
-// cycle after it was computed, as a drive latches it at the next sync), then
-// samples what the drives would measure.
+// is one more board): every read() first advances the plant with the command
+// written in the previous cycle (so a command is applied one cycle after it
+// was computed, as a drive latches it at the next sync), then samples what the
+// drives would measure. It advances one control period, or as many as have
+// passed between the last two sync() releases: ticks the loop skipped after an
+// overrun pass for the plant too, with the last command held, as real drives
+// hold it.
 //
 // Fault injection for tests: drop_samples() makes the drives stop answering
 // (read() returns timeout, the plant keeps the last command for that period);
@@ -14,6 +17,7 @@
 // stopped at once.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "osftde/hal/actuator_bus.hpp"
@@ -41,14 +45,23 @@ class InProcessBus {
     d.any_fault = fault_bits_ != 0;
     return d;
   }
-  void sync(hal::TimeNs) {}
+  void sync(hal::TimeNs release) {
+    if (synced_) {
+      const double periods = static_cast<double>(release - last_release_) / (static_cast<double>(plant_.config().period) * 1e9);
+      periods_ = std::max(1, static_cast<int>(std::lround(periods)));
+    }
+    synced_ = true;
+    last_release_ = release;
+  }
   void poll(hal::TimeNs) {}
   hal::TimeNs now() const { return 0; }  // collect() never waits
   hal::BusResult collect(hal::JointSample<Scalar, N>& out, hal::TimeNs) { return read(out); }
 
   hal::BusResult read(hal::JointSample<Scalar, N>& out) {
-    if (started_) plant_.step(pending_);
+    if (started_)
+      for (int k = 0; k < periods_; ++k) plant_.step(pending_);
     started_ = true;
+    periods_ = 1;
     ++stats_.reads;
     out.stamp = static_cast<hal::TimeNs>(std::llround(plant_.time() * 1e9));
     out.fault_bits = fault_bits_;
@@ -92,6 +105,9 @@ class InProcessBus {
   bool started_ = false;
   bool enabled_ = true;  // in-process drives are on until asked to stop
   bool dropping_ = false;
+  bool synced_ = false;
+  hal::TimeNs last_release_ = 0;
+  int periods_ = 1;  // control periods to advance at the next read()
   std::uint32_t fault_bits_ = 0;
 };
 

@@ -103,6 +103,7 @@ hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller, const ha
   tc.collect_timeout = b.collect_timeout;
   tc.enable_timeout = b.enable_timeout;
   tc.stop_timeout = b.stop_timeout;
+  tc.actuation_delay = b.actuation_delay;
   hal::RingTrace<256> trace;
   ScenarioClock clock(realtime);
   const std::uint64_t max_ticks = steps + 1 + 600'000;  // room for bring-up, enabling and the stop

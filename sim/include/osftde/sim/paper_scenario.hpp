@@ -100,9 +100,11 @@ BusCaseResult run_paper_osftde_over_can(hal::canopen::CanOpenMaster& master, Pap
                                         const PaperScenarioOptions& o, const NominalInertia& nominal, bool keep_rows,
                                         const BusCaseOptions& b);
 // torque_delay 1: each torque acts one cycle later (JointMapBus), as over drives
-// that actuate at the next SYNC (drive_emulator --rpdo-delay 1).
+// that actuate at the next SYNC (drive_emulator --rpdo-delay 1); the control
+// task is told so (ControlTask::Config::actuation_delay), unless
+// `told_delay` says otherwise (>= 0: what it is told instead).
 BusCaseResult run_paper_osftde_joint_mapped(const hal::canopen::JointChannel* map, PaperModelError e,
                                             const PaperScenarioOptions& o, const NominalInertia& nominal,
-                                            bool keep_rows, int torque_delay = 0);
+                                            bool keep_rows, int torque_delay = 0, int told_delay = -1);
 
 }  // namespace osftde::sim
