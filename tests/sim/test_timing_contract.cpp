@@ -16,6 +16,7 @@
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/hal/control_task.hpp"
 #include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/planar_plant.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -187,7 +188,8 @@ struct Trace {
 // release time (a later tick: the ticks between are skipped).
 template <typename Controller, typename Disturb>
 Trace run_arm(Disturb&& disturb, const V3& torque_limit = V3::Constant(1e3),
-              hal::MissedSampleTorque on_miss = hal::MissedSampleTorque::hold_last, int ms = 600) {
+              hal::MissedSampleTorque on_miss = hal::MissedSampleTorque::hold_last, int ms = 600,
+              double a_bar_scale = 0.8, int turn_at = 100) {
   Plant::Config pc;
   pc.model = paper_3dof_arm<double>();
   Plant plant(pc);
@@ -195,7 +197,7 @@ Trace run_arm(Disturb&& disturb, const V3& torque_limit = V3::Constant(1e3),
   Bus bus(plant);
   Osftde::Config c = config();
   c.torque_limit = torque_limit;
-  c.nominal_inertia_inverse = (c.nominal_inertia_inverse / 0.8).eval();
+  c.nominal_inertia_inverse = (c.nominal_inertia_inverse / a_bar_scale).eval();
   Controller controller(c);
   hal::RingTrace<64> trace;
   typename hal::ControlTask<Bus, Controller>::Config tc;
@@ -210,7 +212,7 @@ Trace run_arm(Disturb&& disturb, const V3& torque_limit = V3::Constant(1e3),
       out.torque.push_back(out.torque.back());
       out.error.push_back(out.error.back());
     }
-    const auto& r = t >= 100 ? turn : hold;
+    const auto& r = t >= turn_at ? turn : hold;
     out.torque.push_back(task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return r; }));
     PlanarKinematics<double, 3> k;
     forward_kinematics(pc.model, plant.q(), k);
@@ -317,4 +319,44 @@ TEST(TimingContract, SaturatedTorqueDoesNotWindUp) {
   CHECK(w.cycles > a.cycles + 20);               // the control case winds up
   CHECK(w.kick > 2 * a.kick);
   CHECK(limited.error.back() < 1e-5);
+}
+
+// The offline tool's stability condition (sim/nominal_inertia_design.hpp)
+// against the closed loop: the arm holding q0 with A_bar = s A(q0). For the
+// frozen posture the tool's energy norm max_k |1 - s| < 1 admits 0 < s < 2;
+// an A_bar just inside must hold, one outside must not.
+TEST_GROUP(TdeStability){};
+
+TEST(TdeStability, TheOfflineToolsAdmissibleRangeIsWhereTheLoopHolds) {
+  const Arm arm = paper_3dof_arm<double>();
+  auto inertia_at = [&](const V3& q) {
+    PlanarKinematics<double, 3> k;
+    forward_kinematics(arm, q, k);
+    return Mat<double, 3, 3>(mass_matrix(arm, k));
+  };
+  const PostureGrid<double, 3> at_q0{kQ0, kQ0, 1};
+  const auto tool = choose_nominal_inertia<double, 3>(inertia_at, at_q0, inertia_at(kQ0), TdeNorm::energy);
+  CHECK(tool.admissible);
+  DOUBLES_EQUAL(2.0, tool.admissible_max, 1e-6);  // the closed form for the frozen posture
+  struct Run {
+    double scale;
+    double final_error;
+    double late_torque;  // max |torque| over the last 100 ms
+  };
+  auto run = [&](double scale) {
+    const Trace t = run_arm<Osftde>(undisturbed, V3::Constant(1e3), hal::MissedSampleTorque::hold_last, 1000, scale,
+                                    /*turn_at=*/1 << 30);
+    Run r{scale, t.error.back(), 0};
+    for (std::size_t i = t.torque.size() - 100; i < t.torque.size(); ++i)
+      r.late_torque = std::max(r.late_torque, t.torque[i].cwiseAbs().maxCoeff());
+    return r;
+  };
+  const Run inside = run(0.95 * tool.admissible_max), outside = run(1.1 * tool.admissible_max);
+  std::printf("  admissible A_bar = s A(q0) for s < %.4f: s = %.2f holds (error %.1e m, torque %.1f N m), "
+              "s = %.2f does not (error %.1e m, torque %.1f N m)\n",
+              tool.admissible_max, inside.scale, inside.final_error, inside.late_torque, outside.scale,
+              outside.final_error, outside.late_torque);
+  CHECK(inside.final_error < 1e-4);
+  CHECK(inside.late_torque < 11.0);  // holding takes 10.3 N m
+  CHECK(outside.final_error > 1e-2 || outside.late_torque > 100.0);
 }
