@@ -161,6 +161,14 @@ Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o,
   return Osftde(c);
 }
 
+// The loop's torque envelope: the scenario's limits.
+hal::TorqueEnvelope<double, 7> envelope(const GaussScenarioOptions& o) {
+  hal::TorqueEnvelope<double, 7> e;
+  e.limit = o.torque_limit;
+  e.rate_limit = o.torque_rate_limit;
+  return e;
+}
+
 template <typename Controller>
 void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
                       const FigureEight& eight, double end_time, double score_from,
@@ -175,7 +183,7 @@ void run_through_loop(Controller& controller, const GaussCaseModels& models, con
     probe.record(plant.time(), plant.q(), plant.qd(), tau, task.last_status(), keep_rows, res);
   };
   ScenarioClock clock(/*realtime=*/false);
-  const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, kGaussSchedule,
+  const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, envelope(o), kGaussSchedule,
                                                       static_cast<std::uint64_t>(steps) + 1, references_at, after_cycle);
   probe.finish(res);
   res.safe_stop = stats.safe_stop;
@@ -204,7 +212,8 @@ FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cyc
   auto record = [&](double t, const Vec<double, 7>& q, const Vec<double, 7>& qd, const Vec<double, 7>& tau,
                     StepStatus status) { probe.record(t, q, qd, tau, status, keep_rows, res); };
   const hal::StaticSchedule<3> schedule = scenario_schedule(static_cast<hal::TimeNs>(std::llround(o.period * 1e9)));
-  out.loop = run_case_on_bus(bus, controller, schedule, steps, realtime, b, references, record, out.running_cycles);
+  out.loop = run_case_on_bus(bus, controller, envelope(o), schedule, steps, realtime, b, references, record,
+                             out.running_cycles);
   probe.finish(res);
   res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
   return out;

@@ -150,6 +150,14 @@ PlanarPlant<double, 3> make_plant(const PaperCaseModels& models, const PaperScen
   return plant;
 }
 
+// The loop's torque envelope: the scenario's limits.
+hal::TorqueEnvelope<double, 3> envelope(const PaperScenarioOptions& o) {
+  hal::TorqueEnvelope<double, 3> e;
+  e.limit.setConstant(o.torque_limit);
+  e.rate_limit.setConstant(o.torque_rate_limit);
+  return e;
+}
+
 template <typename Controller>
 void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
                       const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
@@ -168,7 +176,7 @@ void run_through_loop(Controller& controller, PaperController which, PaperModelE
   };
   ScenarioClock clock(o.realtime);
   const InProcessRunStats stats =
-      run_in_process_loop(clock, plant, controller, kPaperSchedule, static_cast<std::uint64_t>(steps) + 1,
+      run_in_process_loop(clock, plant, controller, envelope(o), kPaperSchedule, static_cast<std::uint64_t>(steps) + 1,
                           references_at, after_cycle, o.realtime ? stdout : nullptr);
   res.safe_stop = stats.safe_stop;
   res.loop = stats.loop;
@@ -226,7 +234,7 @@ BusCaseResult run_osftde_on_bus(Bus& bus, PaperModelError err, const PaperScenar
     if (is_fault(status)) res.faulted = true;
     probe.record(t, q, qd, tau, keep_rows, res);
   };
-  out.loop = run_case_on_bus(bus, controller, kPaperSchedule, steps, o.realtime, b, references, record,
+  out.loop = run_case_on_bus(bus, controller, envelope(o), kPaperSchedule, steps, o.realtime, b, references, record,
                              out.running_cycles);
   res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
   res.loop = out.loop.loop;

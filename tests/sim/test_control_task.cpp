@@ -3,6 +3,7 @@
 // fault, a NaN sensor value, a rejected command and a stalled loop.
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include <Eigen/LU>
 
@@ -31,7 +32,7 @@ struct Rig {
   Bus bus{plant};
   Osftde controller{make_controller_config(arm)};
   hal::RingTrace<64> trace;
-  hal::ControlTask<Bus, Osftde> task{bus, controller, trace, {}};
+  hal::ControlTask<Bus, Osftde> task{bus, controller, trace, task_config()};
   Osftde::References refs;
 
   Rig() {
@@ -40,6 +41,13 @@ struct Rig {
     forward_kinematics(arm, kQ0, k);
     std::get<0>(refs).position = end_effector_pose(k).head<2>();
     std::get<1>(refs).position(0) = end_effector_pose(k)(2);
+  }
+  // The loop's envelope: far from anything these tests command.
+  static hal::ControlTask<Bus, Osftde>::Config task_config() {
+    hal::ControlTask<Bus, Osftde>::Config c;
+    c.envelope.limit.setConstant(1e3);
+    c.envelope.rate_limit.setConstant(1e7);
+    return c;
   }
   static Plant::Config make_plant_config(const Arm& a) {
     Plant::Config c;
@@ -121,7 +129,7 @@ TEST(ControlTask, DriveThatStopsAnsweringLeadsToSafeStop) {
 
 TEST(ControlTask, MissedSampleTorqueZeroCommandsNoTorqueWithoutASample) {
   Rig rig;
-  hal::ControlTask<Bus, Osftde>::Config c;
+  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
   c.missed_sample_torque = hal::MissedSampleTorque::zero;
   hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, c};
   auto cycle = [&](int i) { return task.cycle(i * kNsPerMs, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
@@ -200,11 +208,79 @@ TEST(ControlTask, ModeMachineIsTracedAndImmediateOverTheInProcessBus) {
 
 TEST(ControlTask, EveryStopReasonHasAReactionInTheOneTable) {
   // kFaultReactions lists each reason once; a reason missing from it would fall back to disable.
-  for (int r = 1; r <= static_cast<int>(hal::SafeStopReason::requested); ++r) {
+  for (int r = 1; r <= static_cast<int>(hal::SafeStopReason::invalid_configuration); ++r) {
     int found = 0;
     for (const auto& f : hal::kFaultReactions) found += f.reason == static_cast<hal::SafeStopReason>(r);
     CHECK_EQUAL(1, found);
   }
   CHECK(hal::reaction_to(hal::SafeStopReason::missed_samples) == hal::DriveRequest::quick_stop);
   CHECK(hal::reaction_to(hal::SafeStopReason::bring_up_failed) == hal::DriveRequest::disable);
+}
+
+// The torque envelope (hal/torque_envelope.hpp), the last step before the bus.
+TEST(ControlTask, EnvelopeClampsAndRateLimitsAgainstAnIndependentReplay) {
+  hal::TorqueEnvelope<double, 3> e;
+  e.limit = Vec<double, 3>(10.0, 5.0, 2.0);
+  e.rate_limit = Vec<double, 3>(1000.0, 500.0, 100.0);  // N m/s: 1, 0.5, 0.1 N m per 1 ms
+  CHECK(e.valid());
+  // Random commands, some huge, some NaN: each joint's output replayed by hand.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-50.0, 50.0);
+  Vec<double, 3> sent = Vec<double, 3>::Zero();
+  for (int k = 0; k < 2000; ++k) {
+    Vec<double, 3> c(u(rng), u(rng), u(rng));
+    if (k % 97 == 0) c(1) = std::numeric_limits<double>::quiet_NaN();
+    if (k % 131 == 0) c(2) = std::numeric_limits<double>::infinity();
+    const Vec<double, 3> out = e.apply(c, sent, 1e-3);
+    for (int j = 0; j < 3; ++j) {
+      const double target = std::isfinite(c(j)) ? c(j) : 0.0;
+      const double step = e.rate_limit(j) * 1e-3;
+      double expected = target > sent(j) + step ? sent(j) + step : target < sent(j) - step ? sent(j) - step : target;
+      expected = expected > e.limit(j) ? e.limit(j) : expected < -e.limit(j) ? -e.limit(j) : expected;
+      DOUBLES_EQUAL(expected, out(j), 0.0);
+      CHECK(std::abs(out(j)) <= e.limit(j));
+      CHECK(std::abs(out(j) - sent(j)) <= step * (1 + 1e-12));
+    }
+    sent = out;
+  }
+}
+
+TEST(ControlTask, NoCommandOutsideTheEnvelopeLeavesTheTask) {
+  // The controller's own clamp at 100 N m, the envelope at 8 N m and 2000 N m/s:
+  // every torque the bus receives (the plant's pending torque) is inside it, the
+  // first one (from zero to holding, 10.3 N m on joint 1) rate-limited too.
+  Rig rig;
+  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
+  c.envelope.limit.setConstant(8.0);
+  c.envelope.rate_limit.setConstant(2000.0);
+  hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, c};
+  Vec<double, 3> before = Vec<double, 3>::Zero();
+  for (int i = 0; i < 300; ++i) {
+    task.cycle(i * kNsPerMs, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; });
+    const Vec<double, 3>& sent = rig.bus.pending_torque();
+    CHECK(sent.cwiseAbs().maxCoeff() <= 8.0);
+    CHECK((sent - before).cwiseAbs().maxCoeff() <= 2.0 + 1e-12);
+    before = sent;
+  }
+  DOUBLES_EQUAL(8.0, rig.bus.pending_torque().cwiseAbs().maxCoeff(), 1e-12);  // holding needs more: at the limit
+}
+
+TEST(ControlTask, WithoutAStatedEnvelopeTheTaskDoesNotStart) {
+  for (int bad = 0; bad < 4; ++bad) {
+    Rig rig;
+    hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
+    if (bad == 0) c.envelope = {};                      // not stated (NaN)
+    if (bad == 1) c.envelope.limit(1) = 0.0;            // a zero limit
+    if (bad == 2) c.envelope.rate_limit(2) = -1.0;      // a negative rate
+    if (bad == 3) c.actuation_delay = 2;                // out of range
+    hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, c};
+    for (int i = 0; i < 3; ++i)
+      CHECK(task.cycle(i * kNsPerMs, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }).isZero(0.0));
+    CHECK(task.mode() == hal::ControlMode::fault);
+    CHECK(task.stop_reason() == hal::SafeStopReason::invalid_configuration);
+    CHECK_EQUAL(0u, rig.bus.stats().reads);  // the bus was never touched
+    CHECK_EQUAL(0u, rig.bus.stats().writes);
+    task.reset();  // no way around it
+    CHECK(task.mode() == hal::ControlMode::fault);
+  }
 }

@@ -202,6 +202,8 @@ Trace run_arm(Disturb&& disturb, const V3& torque_limit = V3::Constant(1e3),
   hal::RingTrace<64> trace;
   typename hal::ControlTask<Bus, Controller>::Config tc;
   tc.missed_sample_torque = on_miss;
+  tc.envelope.limit.setConstant(1e3);  // the controller's clamp is the limit under test here
+  tc.envelope.rate_limit.setConstant(1e7);
   hal::ControlTask<Bus, Controller> task(bus, controller, trace, tc);
   const auto hold = hold_at(kQ0);
   const auto turn = hold_at(kQ0, 0.0, 0.1);

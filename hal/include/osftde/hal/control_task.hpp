@@ -22,6 +22,7 @@
 
 #include "osftde/step_types.hpp"
 #include "osftde/hal/actuator_bus.hpp"
+#include "osftde/hal/torque_envelope.hpp"
 #include "osftde/hal/trace.hpp"
 #include "osftde/hal/watchdog.hpp"
 
@@ -54,6 +55,7 @@ enum class SafeStopReason : std::uint8_t {
   enable_timeout,    // the drives did not reach operation enabled in time
   stop_timeout,      // the drives did not report standstill in time after a stop
   requested,         // the operator asked for a stop (SIGINT, end of the run)
+  invalid_configuration,  // no valid torque envelope (or period) stated: the task does not start
 };
 
 inline const char* to_string(SafeStopReason r) {
@@ -70,6 +72,7 @@ inline const char* to_string(SafeStopReason r) {
     case SafeStopReason::enable_timeout: return "enable_timeout";
     case SafeStopReason::stop_timeout: return "stop_timeout";
     case SafeStopReason::requested: return "requested";
+    case SafeStopReason::invalid_configuration: return "invalid_configuration";
   }
   return "?";
 }
@@ -91,6 +94,7 @@ inline constexpr FaultReaction kFaultReactions[] = {
     {SafeStopReason::enable_timeout, DriveRequest::disable},
     {SafeStopReason::stop_timeout, DriveRequest::disable},           // the quick stop did not finish: torque off, brake
     {SafeStopReason::requested, DriveRequest::quick_stop},
+    {SafeStopReason::invalid_configuration, DriveRequest::disable},  // before bring-up: nothing is touched
 };
 constexpr DriveRequest reaction_to(SafeStopReason r) {
   for (const auto& f : kFaultReactions)
@@ -123,10 +127,19 @@ class ControlTask {
     // next SYNC (a CiA 301 synchronous RPDO as drives actuate it). Only the
     // time-delay estimate reads it: it must know which torque acted when.
     int actuation_delay = 0;
+    // The limits every command is brought within last (torque_envelope.hpp).
+    // Required: the default (NaN) does not start.
+    TorqueEnvelope<Scalar, N> envelope{};
   };
 
   ControlTask(Bus& bus, Controller& controller, TraceSink& trace, const Config& config)
-      : bus_(bus), controller_(controller), trace_(trace), config_(config), watchdog_(config.watchdog_timeout) {}
+      : bus_(bus),
+        controller_(controller),
+        trace_(trace),
+        config_(config),
+        watchdog_(config.watchdog_timeout),
+        config_valid_(config.envelope.valid() && config.period > 0 &&
+                      (config.actuation_delay == 0 || config.actuation_delay == 1)) {}
 
   // One control cycle at time `now` (the tick's release). `references_at(stamp)`
   // gives the task references for the instant the sample was taken. Returns
@@ -136,6 +149,11 @@ class ControlTask {
     command_.setZero();
     last_status_ = StepStatus::ok;
     watchdog_.kick(now);
+    if (!config_valid_ && mode_ != ControlMode::fault) {  // before the bus is touched at all
+      stop(now, SafeStopReason::invalid_configuration);
+      return command_;
+    }
+    if (mode_ == ControlMode::fault && stop_reason_ == SafeStopReason::invalid_configuration) return command_;
     bus_.sync(now);
     if (mode_ == ControlMode::bringing_up) {
       const BringUp b = bus_.bring_up(now);
@@ -177,6 +195,7 @@ class ControlTask {
         set_mode(now, ControlMode::fault);
       }
     }
+    if (mode_ == ControlMode::running) command_ = config_.envelope.apply(command_, sent_, period_s());
     if (bus_.write(command_) != BusResult::ok && mode_ == ControlMode::running) {
       stop(now, SafeStopReason::bus_rejected);
       command_.setZero();
@@ -209,7 +228,7 @@ class ControlTask {
   // Back to enabling after a stop (the operator's reset): the latch is cleared
   // and the drives asked to enable again.
   void reset() {
-    if (mode_ == ControlMode::bringing_up) return;
+    if (mode_ == ControlMode::bringing_up || !config_valid_) return;
     stop_reason_ = SafeStopReason::none;
     missed_ = 0;
     stepped_ = false;
@@ -289,6 +308,7 @@ class ControlTask {
   // command_ was written at `now`: it acts from now, or from the next cycle on
   // with an actuation delay (then the one written before acts from now).
   void wrote(TimeNs now) {
+    sent_ = command_;
     if (config_.actuation_delay == 0) {
       hold(now, command_);
     } else {
@@ -309,13 +329,15 @@ class ControlTask {
   }
 
   TimeNs bus_deadline(TimeNs) const { return bus_.now() + config_.collect_timeout; }
+  Scalar period_s() const { return Scalar(static_cast<double>(config_.period) * 1e-9); }
 
   void stop(TimeNs now, SafeStopReason why) {
     if (stop_reason_ != SafeStopReason::none) return;
     stop_reason_ = why;
     trace_.event(now, TraceEvent::safe_stop, static_cast<std::int64_t>(why));
     bus_.request(reaction_to(why));
-    if (mode_ != ControlMode::fault) set_mode(now, why == SafeStopReason::bring_up_failed ? ControlMode::fault : ControlMode::stopping);
+    const bool nothing_enabled = why == SafeStopReason::bring_up_failed || why == SafeStopReason::invalid_configuration;
+    if (mode_ != ControlMode::fault) set_mode(now, nothing_enabled ? ControlMode::fault : ControlMode::stopping);
   }
 
   void set_mode(TimeNs now, ControlMode m) {
@@ -330,7 +352,9 @@ class ControlTask {
   TraceSink& trace_;
   Config config_;
   Watchdog watchdog_;
+  bool config_valid_;
   Vec<Scalar, N> command_ = Vec<Scalar, N>::Zero();
+  Vec<Scalar, N> sent_ = Vec<Scalar, N>::Zero();  // the last command written (the envelope's rate reference)
   JointSample<Scalar, N> last_sample_{};
   StepStatus last_status_ = StepStatus::ok;
   SafeStopReason stop_reason_ = SafeStopReason::none;

@@ -52,6 +52,10 @@ struct GaussScenarioOptions {
   double relative_error = 0.10;     // the "10%" of the model error
   // Panda joint torque limits [N m] (datasheet): also tau_max of the metric.
   Vec<double, 7> torque_limit = (Vec<double, 7>() << 87, 87, 87, 87, 12, 12, 12).finished();
+  // [N m/s] the loop's envelope (hal/torque_envelope.hpp), with torque_limit.
+  // Not the Panda's datasheet 1000 N m/s: the scenario starts from zero
+  // torque, and the first command (holding, up to 40 N m) would be ramped.
+  Vec<double, 7> torque_rate_limit = Vec<double, 7>::Constant(1e5);
   // A_bar = s A_model(q_rest); s chosen over a grid of +/- grid_half_width per
   // joint (grid_points per joint) by the energy norm of I - A^-1 A_bar.
   double grid_half_width = 0.3;

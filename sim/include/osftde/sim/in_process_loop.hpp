@@ -51,6 +51,7 @@ class ScenarioClock {
 
 template <typename Plant, typename Controller, typename ReferenceSource, typename AfterCycle>
 InProcessRunStats run_in_process_loop(ScenarioClock& clock, Plant& plant, Controller& controller,
+                                      const hal::TorqueEnvelope<typename Plant::Scalar, Plant::N>& envelope,
                                       const hal::StaticSchedule<3>& schedule, std::uint64_t ticks,
                                       ReferenceSource&& references_at, AfterCycle&& after_cycle,
                                       std::FILE* report = nullptr) {
@@ -61,8 +62,10 @@ InProcessRunStats run_in_process_loop(ScenarioClock& clock, Plant& plant, Contro
     after_cycle(tau, task);
     return true;  // the scenario runs its ticks to the end, also after a safe stop
   };
+  typename hal::ControlTask<Bus, Controller>::Config tc;
+  tc.envelope = envelope;
   const hal::ControlLoopStats s =
-      hal::run_control_loop(clock, bus, controller, schedule, {}, ticks, references_at, every_cycle, trace, report);
+      hal::run_control_loop(clock, bus, controller, schedule, tc, ticks, references_at, every_cycle, trace, report);
   InProcessRunStats stats;
   stats.safe_stop = s.stop_reason != hal::SafeStopReason::none;
   stats.loop = s.loop;
@@ -78,7 +81,9 @@ InProcessRunStats run_in_process_loop(ScenarioClock& clock, Plant& plant, Contro
 // the loop stops the drives and runs until they report standstill (or the
 // stop times out). Returns the loop's stats; `running_cycles` counts records.
 template <typename Bus, typename Controller, typename References, typename Record>
-hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller, const hal::StaticSchedule<3>& schedule,
+hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller,
+                                      const hal::TorqueEnvelope<typename Controller::Scalar, Controller::N>& envelope,
+                                      const hal::StaticSchedule<3>& schedule,
                                       std::uint64_t steps, bool realtime, const BusCaseOptions& b,
                                       References&& references, Record&& record, std::uint64_t& running_cycles) {
   running_cycles = 0;
@@ -104,6 +109,7 @@ hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller, const ha
   tc.enable_timeout = b.enable_timeout;
   tc.stop_timeout = b.stop_timeout;
   tc.actuation_delay = b.actuation_delay;
+  tc.envelope = envelope;
   hal::RingTrace<256> trace;
   ScenarioClock clock(realtime);
   const std::uint64_t max_ticks = steps + 1 + 600'000;  // room for bring-up, enabling and the stop

@@ -35,7 +35,11 @@ struct PaperScenarioOptions {
   double kp_position = 100.0, kv_position = 20.0;        // task 1 gains (eq. 21)
   double kp_orientation = 100.0, kv_orientation = 20.0;  // task 2 gains
   double relative_error = 0.05;      // the "5%"
-  double torque_limit = 200.0;       // [N m] per joint
+  double torque_limit = 200.0;       // [N m] per joint: the controllers' clamp and the loop's envelope
+  // [N m/s] per joint, the loop's envelope (hal/torque_envelope.hpp): above
+  // the 8.8e3 N m/s of OSFTDE's step from its first (history-free) torque to
+  // holding, so that the envelope never acts on the paper's scenario.
+  double torque_rate_limit = 2e4;
   bool realtime = false;             // pace the loop on the wall clock instead of simulated time
 };
 
