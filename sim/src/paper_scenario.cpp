@@ -14,162 +14,53 @@
 namespace osftde::sim {
 
 namespace {
-using Arm = PlanarChain<double, 3>;
-using Tasks2 = std::tuple<EndEffectorPositionTask, EndEffectorOrientationTask>;
-using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Arm = PaperArm;
+using Osftde = PaperOsftde;
 using Osf = OsfController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
 using Pinv = PseudoInverseController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
-using Refs = Osftde::References;
-using Gains = Osftde::Gains;
-constexpr double kRadToDeg = 180.0 / kPi;
+PlanarPlant<double, 3> make_plant(const PaperCaseModels& models, const PaperScenarioOptions& o) {
+  return make_paper_plant(models, o);
+}
 
-Gains make_gains(const PaperScenarioOptions& o) {
-  Gains g;
-  std::get<0>(g).kp.setConstant(o.kp_position);
-  std::get<0>(g).kv.setConstant(o.kv_position);
-  std::get<1>(g).kp.setConstant(o.kp_orientation);
-  std::get<1>(g).kv.setConstant(o.kv_orientation);
-  return g;
+// One CSV row (PaperCaseResult::columns()): the state, the torque, what the cycle measured.
+void keep_row(PaperCaseResult& res, double t, const Vec<double, 3>& q, const Vec<double, 3>& qd,
+              const Vec<double, 3>& tau, const PaperCycle& c) {
+  res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), tau(0), tau(1), tau(2), c.pose(0), c.pose(1),
+                      c.ee_deviation, c.pose(2), c.phi_d, c.orientation_error_deg});
+}
+
+void take_metrics(PaperCaseResult& res, const PaperMetrics& m) {
+  res.max_ee_deviation_m = m.max_ee_deviation_m;
+  res.max_orientation_error_deg = m.max_orientation_error_deg;
+  res.max_tde_energy_norm = m.max_tde_energy_norm;
+  res.max_tde_norm2 = m.max_tde_norm2;
 }
 }  // namespace
-
-const char* to_string(PaperController c) {
-  switch (c) {
-    case PaperController::pseudo_inverse: return "pseudo_inverse";
-    case PaperController::osf: return "osf";
-    case PaperController::osftde: return "osftde";
-  }
-  return "?";
-}
-
-const char* to_string(PaperModelError e) {
-  switch (e) {
-    case PaperModelError::none: return "none";
-    case PaperModelError::inertia_5pct: return "inertia_5pct";
-    case PaperModelError::params_5pct: return "params_5pct";
-    case PaperModelError::payload_5pct: return "payload_5pct";
-  }
-  return "?";
-}
 
 std::vector<std::string> PaperCaseResult::columns() {
   return {"t",   "q0",   "q1",   "q2",     "qd0", "qd1",   "qd2",        "tau0",
           "tau1", "tau2", "ee_x", "ee_y", "ee_dev", "phi", "phi_d", "phi_err_deg"};
 }
 
-void OrientationSwing::sample(double t, double& phi, double& phid, double& phidd) const {
-  const double c = std::cos(omega * t), s = std::sin(omega * t);
-  const double u = 0.5 * (1.0 - c);  // u' = w s / 2, u'' = w^2 c / 2
-  phi = phi0 + amplitude * u * u;
-  phid = amplitude * 2.0 * u * (0.5 * omega * s);
-  phidd = amplitude * 2.0 * ((0.5 * omega * s) * (0.5 * omega * s) + u * (0.5 * omega * omega * c));
-}
-
-PaperCaseModels paper_case_models(PaperModelError e, double r) {
-  const Arm exact = paper_3dof_arm<double>();
-  const Arm alternating = scale_link_inertia(exact, {r, -r, r});
-  const Arm heavier = scale_link_inertia(exact, {r, r, r});
-  switch (e) {
-    case PaperModelError::none: return {exact, exact, exact};
-    case PaperModelError::inertia_5pct: return {exact, alternating, exact};
-    case PaperModelError::params_5pct: return {exact, alternating, alternating};
-    case PaperModelError::payload_5pct: return {heavier, exact, exact};
-  }
-  return {exact, exact, exact};
-}
-
 namespace {
 
-// Control 1 kHz, supervision 100 Hz, telemetry 10 Hz; budgets checked at compile time.
-constexpr hal::StaticSchedule<3> kPaperSchedule{
-    1'000'000, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};
-static_assert(kPaperSchedule.valid(), "the paper scenario's schedule must fit its tick");
-
-// The scenario's references and its measurements, for the in-process runs
-// (measured on the plant's true state) and the runs over a bus (on the
-// measured joint state): one copy of the swing and of Table I's metrics.
-struct PaperProbe {
-  PaperProbe(const PaperScenarioOptions& opts, const PaperCaseModels& m, const NominalInertia& nominal)
-      : o(opts), models(m), nominal_inertia(nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity())) {
-    forward_kinematics(models.plant, o.initial_posture, kin);
-    pose0 = end_effector_pose(kin);
-    swing = {pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * kPi / o.swing_period};
-    std::get<0>(refs).position = pose0.head<2>();
-    phi_d = pose0(2);
-  }
-
-  // The task references at scenario time t: hold, then the swing.
-  const Refs& references(double t) {
-    const bool swinging = t >= o.settle_time - 0.5 * o.period;
-    double phid_d, phidd_d;
-    swing.sample(swinging ? t - o.settle_time : 0.0, phi_d, phid_d, phidd_d);
-    std::get<1>(refs).position(0) = phi_d;
-    std::get<1>(refs).velocity(0) = phid_d;
-    std::get<1>(refs).acceleration(0) = phidd_d;
-    return refs;
-  }
-
-  // Table I's metrics (scored after the hold) and the CSV row of one cycle.
-  void record(double t, const Vec<double, 3>& q, const Vec<double, 3>& qd, const Vec<double, 3>& tau, bool keep_rows,
-              PaperCaseResult& res) {
-    forward_kinematics(models.plant, q, kin);
-    const Vec<double, 3> pose = end_effector_pose(kin);
-    const double dev = (pose.head<2>() - pose0.head<2>()).norm();
-    const double phi_err = wrap_angle(phi_d - pose(2)) * kRadToDeg;
-    if (t >= o.settle_time - 0.5 * o.period) {
-      const Mat<double, 3, 3> a_true = mass_matrix(models.plant, kin);
-      res.max_tde_energy_norm = std::max(res.max_tde_energy_norm, tde_energy_norm<double, 3>(a_true, nominal_inertia));
-      res.max_tde_norm2 = std::max(res.max_tde_norm2, tde_norm2<double, 3>(a_true, nominal_inertia));
-      res.max_ee_deviation_m = std::max(res.max_ee_deviation_m, dev);
-      res.max_orientation_error_deg = std::max(res.max_orientation_error_deg, std::abs(phi_err));
-      if (!std::isfinite(dev)) res.max_ee_deviation_m = INFINITY;
-    }
-    if (keep_rows)
-      res.rows.push_back({t, q(0), q(1), q(2), qd(0), qd(1), qd(2), tau(0), tau(1), tau(2), pose(0), pose(1), dev,
-                          pose(2), phi_d, phi_err});
-  }
-
-  const PaperScenarioOptions& o;
-  const PaperCaseModels& models;
-  Mat<double, 3, 3> nominal_inertia;
-  PlanarKinematics<double, 3> kin;
-  Vec<double, 3> pose0;
-  OrientationSwing swing;
-  Refs refs;
-  double phi_d = 0.0;
-};
-
-// The true arm at the initial posture.
-PlanarPlant<double, 3> make_plant(const PaperCaseModels& models, const PaperScenarioOptions& o) {
-  PlanarPlant<double, 3>::Config pc;
-  pc.model = models.plant;
-  pc.period = o.period;
-  pc.substeps = o.substeps;
-  PlanarPlant<double, 3> plant(pc);
-  plant.reset(o.initial_posture);
-  return plant;
-}
-
+// One row of the table through the shared case (paper_case.hpp) on the host's clock.
 template <typename Controller>
 void run_through_loop(Controller& controller, PaperController which, PaperModelError err,
                       const PaperScenarioOptions& o, const PaperCaseModels& models, const NominalInertia& nominal,
                       bool keep_rows, PaperCaseResult& res) {
-  PlanarPlant<double, 3> plant = make_plant(models, o);
-
-  PaperProbe probe(o, models, nominal);
   res.controller = which;
   res.model_error = err;
-  const long steps = static_cast<long>(std::llround((o.settle_time + o.duration) / o.period));
-  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  auto references_at = [&](hal::TimeNs stamp) -> const Refs& { return probe.references(static_cast<double>(stamp) * 1e-9); };
-  auto after_cycle = [&](const Vec<double, 3>& tau, const auto& task) {
-    if (is_fault(task.last_status())) res.faulted = true;
-    probe.record(plant.time(), plant.q(), plant.qd(), tau, keep_rows, res);
+  if (keep_rows) res.rows.reserve(static_cast<std::size_t>(paper_cycles(o)));
+  PaperMetrics m;
+  auto keep = [&](double t, const Vec<double, 3>& q, const Vec<double, 3>& qd, const Vec<double, 3>& tau,
+                  const PaperCycle& c) {
+    if (keep_rows) keep_row(res, t, q, qd, tau, c);
   };
   ScenarioClock clock(o.realtime);
-  const InProcessRunStats stats =
-      run_in_process_loop(clock, plant, controller, kPaperSchedule, static_cast<std::uint64_t>(steps) + 1,
-                          references_at, after_cycle, o.realtime ? stdout : nullptr);
+  const InProcessRunStats stats = run_paper_in_process(clock, controller, o, models, nominal, m, res.faulted, keep,
+                                                       o.realtime ? stdout : nullptr);
+  take_metrics(res, m);
   res.safe_stop = stats.safe_stop;
   res.loop = stats.loop;
   res.wakeup_latency = stats.wakeup_latency;
@@ -181,11 +72,11 @@ PaperCaseResult run_paper_case(PaperController which, PaperModelError err, const
                                const NominalInertia& nominal, bool keep_rows) {
   PaperCaseResult res;
   const PaperCaseModels models = paper_case_models(err, o.relative_error);
-  const Gains gains = make_gains(o);
+  const PaperGains gains = paper_gains(o);
   const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
   switch (which) {
     case PaperController::osftde: {
-      Osftde c({models.controller_inertia, nominal.inverse, o.period, gains, limit});
+      Osftde c(paper_osftde_config(models, nominal, o));
       run_through_loop(c, which, err, o, models, nominal, keep_rows, res);
       break;
     }
@@ -214,20 +105,22 @@ BusCaseResult run_osftde_on_bus(Bus& bus, PaperModelError err, const PaperScenar
   res.controller = PaperController::osftde;
   res.model_error = err;
   const PaperCaseModels models = paper_case_models(err, o.relative_error);
-  const Vec<double, 3> limit = Vec<double, 3>::Constant(o.torque_limit);
-  Osftde controller({models.controller_inertia, nominal.inverse, o.period, make_gains(o), limit});
+  Osftde controller(paper_osftde_config(models, nominal, o));
 
   PaperProbe probe(o, models, nominal);
-  const std::uint64_t steps = static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period));
+  const std::uint64_t steps = paper_cycles(o) - 1;
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  auto references = [&](double t) -> const Refs& { return probe.references(t); };
+  PaperMetrics m;
+  auto references = [&](double t) -> const PaperReferences& { return probe.references(t); };
   auto record = [&](double t, const Vec<double, 3>& q, const Vec<double, 3>& qd, const Vec<double, 3>& tau,
                     StepStatus status) {
     if (is_fault(status)) res.faulted = true;
-    probe.record(t, q, qd, tau, keep_rows, res);
+    const PaperCycle c = probe.record(t, q, m);
+    if (keep_rows) keep_row(res, t, q, qd, tau, c);
   };
   out.loop = run_case_on_bus(bus, controller, kPaperSchedule, steps, o.realtime, b, references, record,
                              out.running_cycles);
+  take_metrics(res, m);
   res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
   res.loop = out.loop.loop;
   res.wakeup_latency = out.loop.wakeup_latency;

@@ -1,7 +1,7 @@
 // A controller against the plant through the firmware's loop, as the drives
-// would see it: the in-process bus over the plant in hal::run_control_loop
-// (the control task, supervision, telemetry on the static schedule).
-// Both papers' scenarios run through this one function; what they measure is
+// would see it: run_in_process_loop (in_process_run.hpp, on any clock; here on
+// ScenarioClock, virtual or the host's monotonic clock).
+// Both papers' scenarios run through that one function; what they measure is
 // their `after_cycle` callback, called after every control cycle with the
 // torque the task commanded and the task itself. run_case_on_bus() is the
 // same for a bus the caller does not simulate (CANopen, or the in-process bus
@@ -16,17 +16,10 @@
 #include "osftde/hal/trace.hpp"
 #include "osftde/sim/bus_case.hpp"
 #include "osftde/sim/in_process_bus.hpp"
+#include "osftde/sim/in_process_run.hpp"
 #include "osftde/sim/virtual_clock.hpp"
 
 namespace osftde::sim {
-
-// What the loop itself reports after a run.
-struct InProcessRunStats {
-  bool safe_stop = false;                     // the control task latched a safe stop
-  hal::LoopCounters loop{};                   // ticks, overruns, skipped ticks
-  hal::LatencyHistogram<> wakeup_latency{};   // meaningful with real-time pacing
-  hal::LatencyHistogram<> control_compute{};  // control task incl. the in-process plant step
-};
 
 // The scenarios' clock: virtual time (as fast as the host computes, results
 // independent of its speed) or the host's monotonic clock (real-time pacing).
@@ -48,28 +41,6 @@ class ScenarioClock {
   hal::PosixClock posix_{};
   VirtualClock virtual_{};
 };
-
-template <typename Plant, typename Controller, typename ReferenceSource, typename AfterCycle>
-InProcessRunStats run_in_process_loop(ScenarioClock& clock, Plant& plant, Controller& controller,
-                                      const hal::StaticSchedule<3>& schedule, std::uint64_t ticks,
-                                      ReferenceSource&& references_at, AfterCycle&& after_cycle,
-                                      std::FILE* report = nullptr) {
-  using Bus = InProcessBus<typename Plant::Scalar, Plant::N, Plant>;
-  Bus bus(plant);
-  hal::RingTrace<256> trace;
-  auto every_cycle = [&](const auto& tau, const auto& task) {
-    after_cycle(tau, task);
-    return true;  // the scenario runs its ticks to the end, also after a safe stop
-  };
-  const hal::ControlLoopStats s =
-      hal::run_control_loop(clock, bus, controller, schedule, {}, ticks, references_at, every_cycle, trace, report);
-  InProcessRunStats stats;
-  stats.safe_stop = s.stop_reason != hal::SafeStopReason::none;
-  stats.loop = s.loop;
-  stats.wakeup_latency = s.wakeup_latency;
-  stats.control_compute = s.control_compute;
-  return stats;
-}
 
 // A scenario over a bus, measured from the samples: the scenario's time starts
 // at the first sample in running mode (bring-up and enabling take ticks

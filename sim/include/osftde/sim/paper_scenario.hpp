@@ -1,7 +1,10 @@
 // The OSFTDE paper's experiment (section III.A, Table I, Figs. 2-3) on the
 // 3-DOF planar arm: primary task the end-effector (x, y) held at its initial
 // position, secondary task the end-effector orientation tracking a smooth
-// swing in the null space of the first.
+// swing in the null space of the first. The case itself (models, swing,
+// probe, the run through the loop) is paper_case.hpp, shared with the
+// Cortex-M7 image; here: the host's results (CSV rows, loop timing), the
+// other controllers, the over-bus cases.
 #pragma once
 
 #include <atomic>
@@ -11,45 +14,11 @@
 #include "osftde/hal/control_loop.hpp"
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/sim/bus_case.hpp"
+#include "osftde/sim/paper_case.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/types.hpp"
 
 namespace osftde::sim {
-
-enum class PaperController { pseudo_inverse, osf, osftde };
-enum class PaperModelError { none, inertia_5pct, params_5pct, payload_5pct };
-
-const char* to_string(PaperController c);
-const char* to_string(PaperModelError e);
-
-// Everything the experiment is parameterised by; the defaults are the
-// scenario the README reports.
-struct PaperScenarioOptions {
-  double period = 1e-3;              // control period L [s]
-  int substeps = 10;                 // plant RK4 steps per period
-  double settle_time = 1.0;          // hold the initial references first [s]; not scored
-  double duration = 4.0;             // swing, scored [s]
-  Vec<double, 3> initial_posture = Vec<double, 3>(30.0, 60.0, 30.0) * (kPi / 180.0);  // q(0) [rad]
-  double swing_amplitude_deg = 10.0; // orientation swing Delta
-  double swing_period = 2.0;         // [s]
-  double kp_position = 100.0, kv_position = 20.0;        // task 1 gains (eq. 21)
-  double kp_orientation = 100.0, kv_orientation = 20.0;  // task 2 gains
-  double relative_error = 0.05;      // the "5%"
-  double torque_limit = 200.0;       // [N m] per joint
-  bool realtime = false;             // pace the loop on the wall clock instead of simulated time
-};
-
-// Desired orientation phi_d(t) = phi_0 + Delta s(t), s = ((1 - cos w t) / 2)^2:
-// starts and returns with zero velocity and zero acceleration.
-struct OrientationSwing {
-  double phi0 = 0.0, amplitude = 0.0, omega = 0.0;
-  void sample(double t, double& phi, double& phid, double& phidd) const;
-};
-
-// Nominal inertia the OSFTDE rows use, as emitted by the offline tool.
-struct NominalInertia {
-  Mat<double, 3, 3> inverse;  // A_bar^-1
-};
 
 struct PaperCaseResult {
   PaperController controller;
@@ -71,14 +40,6 @@ struct PaperCaseResult {
   std::vector<std::vector<double>> rows;
   static std::vector<std::string> columns();
 };
-
-// Models of each case: the true plant, and what the controller believes.
-struct PaperCaseModels {
-  PlanarChain<double, 3> plant;
-  PlanarChain<double, 3> controller_inertia;    // A_hat for the OSF, grid model for A_bar
-  PlanarChain<double, 3> controller_nonlinear;  // b_hat + g_hat for the OSF
-};
-PaperCaseModels paper_case_models(PaperModelError e, double relative_error);
 
 PaperCaseResult run_paper_case(PaperController c, PaperModelError e, const PaperScenarioOptions& o,
                                const NominalInertia& nominal, bool keep_rows);
