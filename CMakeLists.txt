@@ -37,6 +37,16 @@ if(OSFTDE_EIGEN_NAN_INIT)
 endif()
 
 include(cmake/warnings.cmake)
+
+# A bare-metal cross build (toolchains/arm-none-eabi.cmake; presets cortex-m7,
+# cortex-m4f): the images in targets/cortex_m7 only. They compile core/'s and
+# sim/'s portable sources themselves; the host libraries (hal/linux, URDF),
+# tools and tests are not built.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  add_subdirectory(targets/cortex_m7)
+  return()
+endif()
+
 include(cmake/host_isa.cmake)  # OSFTDE_HOST_ISA: baseline (SSE2) or x86-64-v3 (AVX2 + FMA)
 
 add_subdirectory(core)

@@ -5,10 +5,10 @@ target_link_libraries(nominal_inertia_tool PRIVATE osftde::offline)
 target_compile_options(nominal_inertia_tool PRIVATE ${OSFTDE_WARNINGS})
 
 # A_bar for the paper's arm, computed offline at build time from the model the
-# controller believes in: grid +/- 15 deg per joint around the initial posture
-# (30, 60, 30) deg, 7 points per joint, scale chosen by the energy norm.
+# controller believes in (the grid and criterion: cmake/paper_nominal_inertia.cmake,
+# shared with the Cortex-M7 image).
 set(OSFTDE_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
-set(OSFTDE_NOMINAL_ARGS --center 30,60,30 --half-width 15 --points 7 --norm energy)
+include(${PROJECT_SOURCE_DIR}/cmake/paper_nominal_inertia.cmake)
 set(nominal_headers)
 foreach(variant paper_arm paper_arm_alternating_5pct)
   set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_${variant}.hpp)
