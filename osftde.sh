@@ -16,6 +16,9 @@ PKGS_HIL=(qemu-system-x86 linux-image-amd64 busybox-static kmod iproute2 can-uti
 # in less than half GCC's time, see README "Tests") and the decoders'
 # libFuzzer targets (the fuzzer runtime is in libclang-rt).
 PKGS_CLANG=(clang libclang-rt-14-dev)
+# The target tests: the Cortex-M7 image (arm-none-eabi GCC, newlib, libstdc++
+# for newlib), built by the host-debug build, run on QEMU's mps2-an500.
+PKGS_TARGET=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 
 ensure_packages() {
   local missing=()
@@ -48,7 +51,7 @@ case "${1:-}" in
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     ;;
   test)
-    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}"
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}" "${PKGS_TARGET[@]}"
     cmake --preset host-debug >/dev/null
     cmake --build --preset host-debug -j "$jobs"
     ctest --preset host-debug -j "$jobs"

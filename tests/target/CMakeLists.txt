@@ -1,0 +1,67 @@
+# Target tests (label `target`): the Cortex-M7 image (targets/cortex_m7) built
+# with the cortex-m7 preset's toolchain as part of this build, run on QEMU's
+# mps2-an500, and compared with the host. Never skipped: without the cross
+# toolchain or QEMU the image is not built and target.toolchain fails naming
+# the Debian packages to install (./osftde.sh test installs them).
+include(${CMAKE_CURRENT_SOURCE_DIR}/check_toolchain.cmake)
+
+set(m7_dir ${CMAKE_CURRENT_BINARY_DIR}/cortex-m7)
+set(m7_elf ${m7_dir}/targets/cortex_m7/osftde_m7.elf)
+set(m7_built OFF)
+if(NOT OSFTDE_TARGET_MISSING)
+  set(m7_built ON)
+  include(ExternalProject)
+  # The cortex-m7 preset (toolchains/arm-none-eabi.cmake, its CPU and flags) into
+  # a directory of this build; this build's nominal_inertia_tool makes A_bar.
+  # One compile at a time inside: the outer build's jobs are the machine's cores.
+  ExternalProject_Add(osftde_cortex_m7
+    SOURCE_DIR ${PROJECT_SOURCE_DIR}
+    BINARY_DIR ${m7_dir}
+    CONFIGURE_COMMAND ${CMAKE_COMMAND} --preset cortex-m7 -S ${PROJECT_SOURCE_DIR} -B ${m7_dir}
+                      -DOSFTDE_NOMINAL_INERTIA_TOOL=$<TARGET_FILE:nominal_inertia_tool>
+    BUILD_COMMAND ${CMAKE_COMMAND} --build ${m7_dir} -j 1
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON
+    BUILD_BYPRODUCTS ${m7_elf}
+    DEPENDS nominal_inertia_tool
+    LOG_CONFIGURE ON LOG_OUTPUT_ON_FAILURE ON)
+else()
+  string(JOIN " " missing ${OSFTDE_TARGET_MISSING})
+  message(WARNING "Cortex-M7 image not built: missing Debian packages ${missing}; "
+                  "the target tests will fail until they are installed and this build reconfigured")
+endif()
+
+add_test(NAME target.toolchain
+         COMMAND ${CMAKE_COMMAND} -DCHECK=ON -DBUILT=${m7_built} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_toolchain.cmake)
+set_tests_properties(target.toolchain PROPERTIES LABELS target FIXTURES_SETUP m7_toolchain)
+
+# Flash and RAM against the budgets (the link already fails beyond them).
+add_test(NAME target.m7_memory_budget
+         COMMAND ${CMAKE_COMMAND} -DSIZE=arm-none-eabi-size -DELF=${m7_elf} -DFLASH_KIB=256 -DRAM_KIB=128
+                 -P ${PROJECT_SOURCE_DIR}/cmake/image_size_report.cmake)
+set_tests_properties(target.m7_memory_budget PROPERTIES LABELS target FIXTURES_REQUIRED m7_toolchain)
+
+# The paper's scenario on the image: completes, no fault, no overrun; its log is the next test's input.
+set(m7_log ${CMAKE_CURRENT_BINARY_DIR}/osftde_m7_paper.log)
+add_test(NAME target.m7_paper_osftde
+         COMMAND ${CMAKE_COMMAND} -DQEMU=qemu-system-arm -DELF=${m7_elf} -DOUT=${m7_log}
+                 "-DEXPECT_REGEX=osftde_m7: PASS" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.cmake)
+set_tests_properties(target.m7_paper_osftde PROPERTIES LABELS target TIMEOUT 180
+  FIXTURES_REQUIRED m7_toolchain FIXTURES_SETUP m7_paper_log)
+
+add_executable(m7_compare m7_compare.cpp)
+target_link_libraries(m7_compare PRIVATE osftde::sim osftde::generated)
+target_compile_options(m7_compare PRIVATE ${OSFTDE_WARNINGS})
+add_test(NAME target.m7_matches_host COMMAND m7_compare ${m7_log})
+set_tests_properties(target.m7_matches_host PROPERTIES LABELS target FIXTURES_REQUIRED m7_paper_log)
+
+# No heap: a malloc traps (exit 4), an operator new fails the link.
+add_test(NAME target.m7_heap_traps
+         COMMAND ${CMAKE_COMMAND} -DQEMU=qemu-system-arm -DELF=${m7_elf} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/heap_trap.log
+                 -DAPPEND=--heap-trap-check -DEXPECT_STATUS=4 "-DEXPECT_REGEX=HEAP: malloc\\(16\\) called"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.cmake)
+set_tests_properties(target.m7_heap_traps PROPERTIES LABELS target FIXTURES_REQUIRED m7_toolchain)
+add_test(NAME target.m7_new_fails_link
+         COMMAND ${CMAKE_COMMAND} --build ${m7_dir} --target osftde_m7_new_probe)
+set_tests_properties(target.m7_new_fails_link PROPERTIES LABELS target FIXTURES_REQUIRED m7_toolchain
+  PASS_REGULAR_EXPRESSION "undefined reference to `operator new")
