@@ -54,9 +54,10 @@ set(CMAKE_CXX_STANDARD_LIBRARIES "-Wl,--start-group -lc -lm -lgcc -Wl,--end-grou
 
 configure_file(linker.ld.in ${CMAKE_CURRENT_BINARY_DIR}/osftde_m7.ld @ONLY)
 
-# core/'s and sim/'s portable sources, compiled for the target under their own
-# warning sets (core/: -Werror with the firmware flags, as on the host).
-add_library(osftde_m7_core STATIC ${PROJECT_SOURCE_DIR}/core/src/instances_osftde.cpp)
+# core/'s headers and sim/'s portable sources, compiled for the target under
+# their own warning sets (core/: -Werror with the firmware flags, as on the
+# host); of core's compiled instances only the one the image runs.
+add_library(osftde_m7_core STATIC instances_paper_arm.cpp)
 target_include_directories(osftde_m7_core PUBLIC ${PROJECT_SOURCE_DIR}/core/include)
 target_link_libraries(osftde_m7_core PUBLIC Eigen3::Eigen)
 target_compile_options(osftde_m7_core PRIVATE ${OSFTDE_CORE_WARNINGS})
