@@ -44,19 +44,28 @@ if(OSFTDE_BENCH_HAVE_CALLGRIND_H)
   target_compile_definitions(bench_cycle PRIVATE BENCH_HAVE_CALLGRIND_H=1)
 endif()
 
-# robot_cases.cpp three times per robot: the timed double rows with the build
-# type's flags, one family per unit; the counting-scalar twins of both families
-# in one unit at -O0 (an operation count does not depend on the optimisation
-# level, and optimising them would double the build time). See robot_cases.cpp.
-function(bench_rows robot part counted prioritised gauss)
-  set(lib bench_cycle_${robot}_${part})
+# robot_cases.cpp once per robot and family for the timed double rows, with
+# the build type's flags, and for the counting-scalar twins of both families
+# at -O0 (an operation count does not depend on the optimisation level, and
+# optimising them would double the build time), two smaller robots per unit:
+# what the twins of two robots share (the Counted Eigen kernels, the small
+# task sizes' eigensolvers) is then compiled once (n = 2 and 3: 36 + 37 CPU-s
+# apart, 51 in one unit). Not more: GCC's overload resolution, half of a
+# counting unit, grows faster than the unit (n = 2, 3, 5 in one unit: 116
+# CPU-s against 51 + 51 for {2, 3} and {5}). See robot_cases.cpp.
+#
+# Declared longest first: ninja starts ready objects in the order of the build
+# file, and with two cores the last object to start bounds the wall time.
+function(bench_rows name counted prioritised gauss)  # ARGN: the robots (2 3 5 7 12 panda)
+  set(lib bench_cycle_${name})
   add_library(${lib} OBJECT robot_cases.cpp)
   target_link_libraries(${lib} PRIVATE bench_cycle_deps)
   target_compile_definitions(${lib} PRIVATE BENCH_COUNTED=${counted} BENCH_PRIORITISED=${prioritised}
                                             BENCH_GAUSS=${gauss})
-  if(NOT robot STREQUAL "panda")
-    target_compile_definitions(${lib} PRIVATE BENCH_PLANAR_N=${robot})
-  endif()
+  foreach(robot ${ARGN})
+    string(TOUPPER "${robot}" robot)
+    target_compile_definitions(${lib} PRIVATE BENCH_ROBOT_${robot})
+  endforeach()
   if(counted)
     target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} -O0)
   else()
@@ -64,12 +73,14 @@ function(bench_rows robot part counted prioritised gauss)
   endif()
   target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:${lib}>)
 endfunction()
-foreach(robot 2 3 5 7 12 panda)
-  bench_rows(${robot} prioritised 0 1 0)
-  bench_rows(${robot} gauss 0 0 1)
-  bench_rows(${robot} counted 1 1 1)
-endforeach()
-
+bench_rows(12_counted 1 1 1 12)
+bench_rows(panda_counted 1 1 1 panda)
+bench_rows(panda_prioritised 0 1 0 panda)
+bench_rows(12_gauss 0 0 1 12)
+bench_rows(12_prioritised 0 1 0 12)
+bench_rows(5_7_counted 1 1 1 5 7)
+bench_rows(panda_gauss 0 0 1 panda)
+# (the smaller chains' timed rows after the peers, below)
 # The peers: the OSF law on a general-purpose dynamics library a user might
 # otherwise pick, so the report shows what the fixed-size kernels buy.
 # Optional: built only when the library is found, never needed by the tests or
@@ -110,3 +121,10 @@ if(orocos_kdl_FOUND)
 else()
   message(STATUS "bench_cycle: Orocos KDL not found: no osf_kdl rows (apt-get install liborocos-kdl-dev, then reconfigure)")
 endif()
+
+# The smaller chains, declared last, being the shortest.
+bench_rows(2_3_counted 1 1 1 2 3)
+foreach(robot 7 5 3 2)
+  bench_rows(${robot}_prioritised 0 1 0 ${robot})
+  bench_rows(${robot}_gauss 0 0 1 ${robot})
+endforeach()

@@ -1,16 +1,21 @@
-// The rows of one robot on one scalar. CMake compiles this file per robot
-// (-DBENCH_PLANAR_N=N: a planar chain; absent: the Panda) three times: the
-// timed double rows with the release flags, -DBENCH_COUNTED=0, once per family
+// The rows of some robots on one scalar. CMake compiles this file several
+// times, each unit for the robots it names (-DBENCH_ROBOT_2 ... -DBENCH_ROBOT_12:
+// planar chains; -DBENCH_ROBOT_PANDA: the Panda): the timed double rows with
+// the release flags, -DBENCH_COUNTED=0, one robot and one family per unit
 // (-DBENCH_PRIORITISED=1: the prioritised controllers; -DBENCH_GAUSS=1: the
-// Gauss-principle ones), and the counting-scalar twins of both families in one
-// unit, -DBENCH_COUNTED=1 -DBENCH_PRIORITISED=1 -DBENCH_GAUSS=1, at -O0 (a
-// count does not depend on the optimisation level). Most of a unit's compile
-// time is instantiating the robot's model, tasks and Eigen kernels, which both
-// families share: one counting unit per robot costs about 70 % of two. The
-// timed families stay apart: that lets the two cores share the work, and keeps
-// GCC 12 -O3 from a -Wmaybe-uninitialized false positive on
-// GaussController::step's metric switch that the inlining context of a
-// combined unit triggers (planar n = 2).
+// Gauss-principle ones), and the counting-scalar twins of both families,
+// -DBENCH_COUNTED=1 -DBENCH_PRIORITISED=1 -DBENCH_GAUSS=1, at -O0 (a count does
+// not depend on the optimisation level), several robots per unit. Most of a
+// unit's compile time is instantiating models, tasks and Eigen kernels, and
+// what two units of the same scalar share (the eigensolvers and Cholesky
+// factors of the small task sizes, Eigen's product kernels, the case
+// machinery) is compiled once per unit: one counting unit per robot and both
+// families costs about 70 % of two, and the counting twins of several robots
+// share a unit for the same reason. The timed rows stay one robot and one
+// family per unit: their code must not depend on what else a unit holds (GCC's
+// inlining limits are per unit; merging the families also triggered a GCC 12
+// -O3 -Wmaybe-uninitialized false positive on GaussController::step's metric
+// switch, planar n = 2), and that lets the two cores share the work.
 //
 // Rows, prioritised: osftde, osf, pseudo_inverse x k = 1, 2, 3 (k = 3: + joint
 // posture as a level); on the Panda also osftde, osf at 2b (position +
@@ -19,11 +24,6 @@
 // task}, posture u0 on (one controller type per task stack serves all four).
 #include "cases.hpp"
 
-#ifdef BENCH_PLANAR_N
-#define BENCH_ROBOT PlanarChainRobot<BENCH_PLANAR_N>
-#else
-#define BENCH_ROBOT PandaRobot
-#endif
 #if BENCH_COUNTED
 #define BENCH_SCALAR Counted
 #else
@@ -58,7 +58,6 @@ void add_cases(CaseList& out) {
     add<S, R, Kind::osf, true, P, O>(out, in);
   }
 }
-template void add_cases<BENCH_SCALAR, BENCH_ROBOT>(CaseList&);
 #endif
 #if BENCH_GAUSS
 template <typename S, typename R>
@@ -76,7 +75,35 @@ void add_gauss_cases(CaseList& out) {
   stacks(std::integral_constant<Kind, Kind::gauss_identity>{});
   stacks(std::integral_constant<Kind, Kind::gauss_torque_limit>{});
 }
-template void add_gauss_cases<BENCH_SCALAR, BENCH_ROBOT>(CaseList&);
+#endif
+
+// The rows of this unit's robots (explicit instantiations: main.cpp calls them).
+#if BENCH_PRIORITISED && BENCH_GAUSS
+#define BENCH_ROWS(...) \
+  template void add_cases<BENCH_SCALAR, __VA_ARGS__>(CaseList&); \
+  template void add_gauss_cases<BENCH_SCALAR, __VA_ARGS__>(CaseList&);
+#elif BENCH_PRIORITISED
+#define BENCH_ROWS(...) template void add_cases<BENCH_SCALAR, __VA_ARGS__>(CaseList&);
+#else
+#define BENCH_ROWS(...) template void add_gauss_cases<BENCH_SCALAR, __VA_ARGS__>(CaseList&);
+#endif
+#ifdef BENCH_ROBOT_2
+BENCH_ROWS(PlanarChainRobot<2>)
+#endif
+#ifdef BENCH_ROBOT_3
+BENCH_ROWS(PlanarChainRobot<3>)
+#endif
+#ifdef BENCH_ROBOT_5
+BENCH_ROWS(PlanarChainRobot<5>)
+#endif
+#ifdef BENCH_ROBOT_7
+BENCH_ROWS(PlanarChainRobot<7>)
+#endif
+#ifdef BENCH_ROBOT_12
+BENCH_ROWS(PlanarChainRobot<12>)
+#endif
+#ifdef BENCH_ROBOT_PANDA
+BENCH_ROWS(PandaRobot)
 #endif
 
 }  // namespace bench
