@@ -47,12 +47,12 @@ endif()
 # robot_cases.cpp once per robot and family for the timed double rows, with
 # the build type's flags, and for the counting-scalar twins of both families
 # at -O0 (an operation count does not depend on the optimisation level, and
-# optimising them would double the build time), two smaller robots per unit:
-# what the twins of two robots share (the Counted Eigen kernels, the small
-# task sizes' eigensolvers) is then compiled once (n = 2 and 3: 36 + 37 CPU-s
-# apart, 51 in one unit). Not more: GCC's overload resolution, half of a
-# counting unit, grows faster than the unit (n = 2, 3, 5 in one unit: 116
-# CPU-s against 51 + 51 for {2, 3} and {5}). See robot_cases.cpp.
+# optimising them would double the build time); the two smallest robots share
+# a unit: what their twins share (the Counted Eigen kernels, the small task
+# sizes' eigensolvers) is then compiled once (n = 2 and 3: 36 + 37 CPU-s apart,
+# 51 in one unit). Not more: GCC's overload resolution, half of a counting
+# unit, grows faster than the unit (n = 2, 3, 5 in one unit: 116 CPU-s against
+# 51 + 51 for {2, 3} and {5}). See robot_cases.cpp.
 #
 # Declared longest first: ninja starts ready objects in the order of the build
 # file, and with two cores the last object to start bounds the wall time.
@@ -78,7 +78,8 @@ bench_rows(panda_counted 1 1 1 panda)
 bench_rows(panda_prioritised 0 1 0 panda)
 bench_rows(12_gauss 0 0 1 12)
 bench_rows(12_prioritised 0 1 0 12)
-bench_rows(5_7_counted 1 1 1 5 7)
+bench_rows(7_counted 1 1 1 7)
+bench_rows(5_counted 1 1 1 5)
 bench_rows(panda_gauss 0 0 1 panda)
 # (the smaller chains' timed rows after the peers, below)
 # The peers: the OSF law on a general-purpose dynamics library a user might

@@ -5,12 +5,12 @@
 // (-DBENCH_PRIORITISED=1: the prioritised controllers; -DBENCH_GAUSS=1: the
 // Gauss-principle ones), and the counting-scalar twins of both families,
 // -DBENCH_COUNTED=1 -DBENCH_PRIORITISED=1 -DBENCH_GAUSS=1, at -O0 (a count does
-// not depend on the optimisation level), several robots per unit. Most of a
-// unit's compile time is instantiating models, tasks and Eigen kernels, and
-// what two units of the same scalar share (the eigensolvers and Cholesky
-// factors of the small task sizes, Eigen's product kernels, the case
+// not depend on the optimisation level), the two smallest robots in one unit.
+// Most of a unit's compile time is instantiating models, tasks and Eigen
+// kernels, and what two units of the same scalar share (the eigensolvers and
+// Cholesky factors of the small task sizes, Eigen's product kernels, the case
 // machinery) is compiled once per unit: one counting unit per robot and both
-// families costs about 70 % of two, and the counting twins of several robots
+// families costs about 70 % of two, and the counting twins of n = 2 and 3
 // share a unit for the same reason. The timed rows stay one robot and one
 // family per unit: their code must not depend on what else a unit holds (GCC's
 // inlining limits are per unit; merging the families also triggered a GCC 12
