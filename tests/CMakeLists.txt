@@ -77,7 +77,7 @@ osftde_add_test_suite(unit_tests LABEL unit
           unit/test_gauss_controllers.cpp unit/test_flop_count.cpp
           unit/test_controllers.cpp
           unit/test_no_allocation.cpp unit/test_nominal_inertia.cpp unit/test_schedule.cpp
-          unit/test_urdf.cpp unit/test_urdf_generated.cpp ${urdf_generated_headers}
+          unit/test_urdf.cpp unit/test_urdf_generated.cpp unit/panda_instances.cpp ${urdf_generated_headers}
   LIBS osftde::sim osftde::generated osftde::urdf osftde::core_float)
 target_compile_options(unit_tests PRIVATE ${osftde_unit_test_flags})
 target_include_directories(unit_tests PRIVATE ${urdf_generated_dir})

@@ -7,6 +7,7 @@
 #include "osftde/gauss.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/spatial_chain.hpp"
+#include "panda_instances.hpp"
 #include "test_util.hpp"
 
 namespace osftde::test {

@@ -23,6 +23,7 @@
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/sim/counting_scalar.hpp"
+#include "panda_instances.hpp"
 
 #include <CppUTest/TestHarness.h>
 

@@ -10,6 +10,7 @@
 #include "osftde/models/planar_as_spatial.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/spatial_chain.hpp"
+#include "panda_instances.hpp"
 #include "test_util.hpp"
 
 #include <CppUTest/TestHarness.h>

@@ -11,6 +11,7 @@
 #include "osftde/planar_chain.hpp"
 #include "osftde/sim/urdf_model.hpp"
 #include "osftde/spatial_chain.hpp"
+#include "panda_instances.hpp"
 #include "test_util.hpp"
 
 #include <CppUTest/TestHarness.h>

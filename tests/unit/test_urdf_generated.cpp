@@ -8,6 +8,7 @@
 #include "osftde/models/planar_as_spatial.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/spatial_chain.hpp"
+#include "panda_instances.hpp"
 #include "osftde_generated/paper_3dof_arm_from_urdf.hpp"
 #include "osftde_generated/panda_from_urdf.hpp"
 #include "test_util.hpp"

@@ -1,0 +1,3 @@
+// The definitions of panda_instances.hpp's declarations.
+#define OSFTDE_PANDA_INSTANCES
+#include "panda_instances.hpp"
