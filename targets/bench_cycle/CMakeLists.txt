@@ -71,7 +71,6 @@ function(bench_rows name counted prioritised gauss)  # ARGN: the robots (2 3 5 7
   else()
     target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
   endif()
-  target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:${lib}>)
 endfunction()
 bench_rows(12_counted 1 1 1 12)
 bench_rows(panda_counted 1 1 1 panda)
@@ -93,7 +92,6 @@ function(bench_peer name source)
   add_library(bench_cycle_${name} OBJECT ${source})
   target_link_libraries(bench_cycle_${name} PRIVATE bench_cycle_deps ${ARGN})
   target_compile_options(bench_cycle_${name} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
-  target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:bench_cycle_${name}>)
   target_link_libraries(bench_cycle PRIVATE $<LINK_ONLY:${ARGN}>)  # no compile flags of theirs for main.cpp
 endfunction()
 
@@ -128,4 +126,19 @@ bench_rows(2_3_counted 1 1 1 2 3)
 foreach(robot 7 5 3 2)
   bench_rows(${robot}_prioritised 0 1 0 ${robot})
   bench_rows(${robot}_gauss 0 0 1 ${robot})
+endforeach()
+
+# Linked in 212c5ed's order, not in the order built: per robot the timed
+# units before its counting twins, the peers last. A template that a timed
+# unit instantiates at -O3 and a counting unit at -O0 (Point<R>'s model,
+# mass matrix and Cholesky solve; any kernel the timed step calls out of line)
+# is one symbol, and the linker keeps the first copy it meets: the timed
+# rows and the twins' inputs stay on the -O3 copies (with the twins first,
+# the FLOP counts of the rows whose eigensolver iterates moved).
+foreach(lib 2_prioritised 2_gauss 3_prioritised 3_gauss 2_3_counted 5_prioritised 5_gauss 5_counted
+            7_prioritised 7_gauss 7_counted 12_prioritised 12_gauss 12_counted
+            panda_prioritised panda_gauss panda_counted dart kdl)
+  if(TARGET bench_cycle_${lib})
+    target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:bench_cycle_${lib}>)
+  endif()
 endforeach()
