@@ -44,32 +44,43 @@ if(OSFTDE_BENCH_HAVE_CALLGRIND_H)
   target_compile_definitions(bench_cycle PRIVATE BENCH_HAVE_CALLGRIND_H=1)
 endif()
 
-# robot_cases.cpp three times per robot: the timed double rows with the build
-# type's flags, one family per unit; the counting-scalar twins of both families
-# in one unit at -O0 (an operation count does not depend on the optimisation
-# level, and optimising them would double the build time). See robot_cases.cpp.
-function(bench_rows robot part counted prioritised gauss)
-  set(lib bench_cycle_${robot}_${part})
+# robot_cases.cpp once per robot and family for the timed double rows, with
+# the build type's flags, and for the counting-scalar twins of both families
+# at -O0 (an operation count does not depend on the optimisation level, and
+# optimising them would double the build time); the two smallest robots share
+# a unit: what their twins share (the Counted Eigen kernels, the small task
+# sizes' eigensolvers) is then compiled once (n = 2 and 3: 36 + 37 CPU-s apart,
+# 51 in one unit). Not more: GCC's overload resolution, half of a counting
+# unit, grows faster than the unit (n = 2, 3, 5 in one unit: 116 CPU-s against
+# 51 + 51 for {2, 3} and {5}). See robot_cases.cpp.
+#
+# Declared longest first: ninja starts ready objects in the order of the build
+# file, and with two cores the last object to start bounds the wall time.
+function(bench_rows name counted prioritised gauss)  # ARGN: the robots (2 3 5 7 12 panda)
+  set(lib bench_cycle_${name})
   add_library(${lib} OBJECT robot_cases.cpp)
   target_link_libraries(${lib} PRIVATE bench_cycle_deps)
   target_compile_definitions(${lib} PRIVATE BENCH_COUNTED=${counted} BENCH_PRIORITISED=${prioritised}
                                             BENCH_GAUSS=${gauss})
-  if(NOT robot STREQUAL "panda")
-    target_compile_definitions(${lib} PRIVATE BENCH_PLANAR_N=${robot})
-  endif()
+  foreach(robot ${ARGN})
+    string(TOUPPER "${robot}" robot)
+    target_compile_definitions(${lib} PRIVATE BENCH_ROBOT_${robot})
+  endforeach()
   if(counted)
     target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} -O0)
   else()
     target_compile_options(${lib} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
   endif()
-  target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:${lib}>)
 endfunction()
-foreach(robot 2 3 5 7 12 panda)
-  bench_rows(${robot} prioritised 0 1 0)
-  bench_rows(${robot} gauss 0 0 1)
-  bench_rows(${robot} counted 1 1 1)
-endforeach()
-
+bench_rows(12_counted 1 1 1 12)
+bench_rows(panda_counted 1 1 1 panda)
+bench_rows(panda_prioritised 0 1 0 panda)
+bench_rows(12_gauss 0 0 1 12)
+bench_rows(12_prioritised 0 1 0 12)
+bench_rows(7_counted 1 1 1 7)
+bench_rows(5_counted 1 1 1 5)
+bench_rows(panda_gauss 0 0 1 panda)
+# (the smaller chains' timed rows after the peers, below)
 # The peers: the OSF law on a general-purpose dynamics library a user might
 # otherwise pick, so the report shows what the fixed-size kernels buy.
 # Optional: built only when the library is found, never needed by the tests or
@@ -81,7 +92,6 @@ function(bench_peer name source)
   add_library(bench_cycle_${name} OBJECT ${source})
   target_link_libraries(bench_cycle_${name} PRIVATE bench_cycle_deps ${ARGN})
   target_compile_options(bench_cycle_${name} PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})
-  target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:bench_cycle_${name}>)
   target_link_libraries(bench_cycle PRIVATE $<LINK_ONLY:${ARGN}>)  # no compile flags of theirs for main.cpp
 endfunction()
 
@@ -110,3 +120,25 @@ if(orocos_kdl_FOUND)
 else()
   message(STATUS "bench_cycle: Orocos KDL not found: no osf_kdl rows (apt-get install liborocos-kdl-dev, then reconfigure)")
 endif()
+
+# The smaller chains, declared last, being the shortest.
+bench_rows(2_3_counted 1 1 1 2 3)
+foreach(robot 7 5 3 2)
+  bench_rows(${robot}_prioritised 0 1 0 ${robot})
+  bench_rows(${robot}_gauss 0 0 1 ${robot})
+endforeach()
+
+# Linked in 212c5ed's order, not in the order built: per robot the timed
+# units before its counting twins, the peers last. A template that a timed
+# unit instantiates at -O3 and a counting unit at -O0 (Point<R>'s model,
+# mass matrix and Cholesky solve; any kernel the timed step calls out of line)
+# is one symbol, and the linker keeps the first copy it meets: the timed
+# rows and the twins' inputs stay on the -O3 copies (with the twins first,
+# the FLOP counts of the rows whose eigensolver iterates moved).
+foreach(lib 2_prioritised 2_gauss 3_prioritised 3_gauss 2_3_counted 5_prioritised 5_gauss 5_counted
+            7_prioritised 7_gauss 7_counted 12_prioritised 12_gauss 12_counted
+            panda_prioritised panda_gauss panda_counted dart kdl)
+  if(TARGET bench_cycle_${lib})
+    target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:bench_cycle_${lib}>)
+  endif()
+endforeach()
