@@ -149,11 +149,10 @@ class ControlTask {
     command_.setZero();
     last_status_ = StepStatus::ok;
     watchdog_.kick(now);
-    if (!config_valid_ && mode_ != ControlMode::fault) {  // before the bus is touched at all
+    if (!config_valid_) {  // the bus is never touched: fault on the first tick, then nothing
       stop(now, SafeStopReason::invalid_configuration);
       return command_;
     }
-    if (mode_ == ControlMode::fault && stop_reason_ == SafeStopReason::invalid_configuration) return command_;
     bus_.sync(now);
     if (mode_ == ControlMode::bringing_up) {
       const BringUp b = bus_.bring_up(now);
