@@ -30,11 +30,15 @@ if(NOT OSFTDE_TARGET_MISSING)
     BUILD_BYPRODUCTS ${m7_elf}
     DEPENDS nominal_inertia_tool
     LOG_CONFIGURE ON LOG_OUTPUT_ON_FAILURE ON)
-  # The aarch64 unit tests, one compile at a time as above.
+  # The aarch64 unit tests, one compile at a time as above; with clang (the
+  # preset's -O1), which compiles them in about 2/3 of GCC's time
+  # (toolchains/aarch64-linux-gnu.cmake). Not -O0: it compiles in 1/2 of GCC's
+  # time, but the tests then take 91 s of CPU under qemu-aarch64 instead of 4.
   ExternalProject_Add(osftde_aarch64_linux
     SOURCE_DIR ${PROJECT_SOURCE_DIR}
     BINARY_DIR ${aarch64_dir}
     CONFIGURE_COMMAND ${CMAKE_COMMAND} --preset aarch64-linux -S ${PROJECT_SOURCE_DIR} -B ${aarch64_dir}
+                      -DOSFTDE_AARCH64_COMPILER=clang
     BUILD_COMMAND ${CMAKE_COMMAND} --build ${aarch64_dir} -j 1
     INSTALL_COMMAND ""
     BUILD_ALWAYS ON
