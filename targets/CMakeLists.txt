@@ -3,19 +3,35 @@
 add_executable(nominal_inertia_tool nominal_inertia_tool/main.cpp)
 target_link_libraries(nominal_inertia_tool PRIVATE osftde::offline)
 target_compile_options(nominal_inertia_tool PRIVATE ${OSFTDE_WARNINGS})
+if(OSFTDE_SANITIZE)
+  # A build-time tool, not the product: without the sanitizers and at -O2 in the
+  # sanitized (test) build, where the Panda's two 3^7-posture searches would
+  # otherwise take about 19 s each at every clean build (README, "The nominal
+  # inertia, offline"). Its arithmetic (sim/nominal_inertia_design.hpp) stays
+  # under the sanitizers in unit_tests' NominalInertia group.
+  set_property(TARGET nominal_inertia_tool PROPERTY COMPILE_OPTIONS ${OSFTDE_WARNINGS} -O2)
+  set_property(TARGET nominal_inertia_tool PROPERTY LINK_OPTIONS "")
+endif()
 
-# A_bar for the paper's arm, computed offline at build time from the model the
-# controller believes in (the grid and criterion: cmake/paper_nominal_inertia.cmake,
-# shared with the Cortex-M7 image).
+# A_bar for the paper's arm and the Panda, computed offline at build time from
+# the model the controller believes in (the grids and criteria:
+# cmake/paper_nominal_inertia.cmake, cmake/panda_nominal_inertia.cmake, shared
+# with the Cortex-M7 image).
 set(OSFTDE_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
 include(${PROJECT_SOURCE_DIR}/cmake/paper_nominal_inertia.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/panda_nominal_inertia.cmake)
 set(nominal_headers)
-foreach(variant paper_arm paper_arm_alternating_5pct)
+foreach(variant paper_arm paper_arm_alternating_5pct panda panda_alternating_10pct)
+  if(variant MATCHES "^panda")
+    set(args ${OSFTDE_PANDA_NOMINAL_ARGS})
+  else()
+    set(args ${OSFTDE_NOMINAL_ARGS})
+  endif()
   set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_${variant}.hpp)
   add_custom_command(
     OUTPUT ${header}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
-    COMMAND nominal_inertia_tool --model ${variant} ${OSFTDE_NOMINAL_ARGS} --name ${variant} --out ${header}
+    COMMAND nominal_inertia_tool --model ${variant} ${args} --name ${variant} --out ${header}
     DEPENDS nominal_inertia_tool
     COMMENT "Choosing the nominal inertia A_bar for ${variant} (offline TDE stability check)"
     VERBATIM)

@@ -11,6 +11,7 @@
 #include "osftde/sim/in_process_loop.hpp"
 #include "osftde/sim/joint_map_bus.hpp"
 #include "osftde/sim/nominal_inertia_design.hpp"
+#include "osftde/sim/panda_model_error.hpp"
 #include "osftde/sim/planar_plant.hpp"
 
 namespace osftde::sim {
@@ -279,37 +280,10 @@ void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<do
 
 GaussCaseModels gauss_case_models(GaussModelError e, double relative_error) {
   GaussCaseModels m{models::panda<double>(), models::panda<double>()};
-  if (e == GaussModelError::alternating_10pct) {
-    // Masses and inertias of the controller's model off by +/- r, alternating
-    // link by link (a uniform scaling would leave M^-1-weighted laws unchanged).
-    for (int i = 0; i < 7; ++i) {
-      const double f = 1.0 + (i % 2 == 0 ? relative_error : -relative_error);
-      m.controller.mass[i] *= f;
-      m.controller.inertia[i] *= f;
-    }
-  }
+  // Masses and inertias of the controller's model off by +/- r, alternating
+  // link by link (sim/panda_model_error.hpp, shared with the A_bar tool).
+  if (e == GaussModelError::alternating_10pct) m.controller = panda_alternating_model<double>(relative_error);
   return m;
-}
-
-GaussNominalInertia choose_gauss_nominal_inertia(const SpatialChain<double, 7>& model, const GaussScenarioOptions& o) {
-  SpatialKinematics<double, 7> kin;
-  auto inertia_at = [&](const Vec<double, 7>& q) {
-    forward_kinematics(model, q, kin);
-    return mass_matrix(model, kin);
-  };
-  PostureGrid<double, 7> grid;
-  grid.lower = o.rest_posture.array() - o.grid_half_width;
-  grid.upper = o.rest_posture.array() + o.grid_half_width;
-  grid.points = o.grid_points;
-  const Mat<double, 7, 7> shape = inertia_at(o.rest_posture);
-  const auto r = choose_nominal_inertia<double, 7>(inertia_at, grid, shape, TdeNorm::energy);
-  GaussNominalInertia n;
-  n.nominal_inertia = r.nominal_inertia;
-  n.nominal_inertia_inverse = r.nominal_inertia_inverse;
-  n.scale = r.scale;
-  n.worst_energy_norm = r.worst_norm;
-  n.admissible = r.admissible;
-  return n;
 }
 
 GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError err, double cycle_time,
@@ -340,13 +314,9 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   return res;
 }
 
-std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool keep_rows,
-                                            std::vector<GaussNominalInertia>* nominal_out) {
+std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal,
+                                            bool keep_rows) {
   std::vector<GaussTableRow> rows;
-  std::vector<GaussNominalInertia> nominal;
-  for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
-    nominal.push_back(choose_gauss_nominal_inertia(gauss_case_models(e, o.relative_error).controller, o));
-  }
   for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
     for (GaussScenarioController c : {GaussScenarioController::gauss_m2, GaussScenarioController::gauss_m1,
                                       GaussScenarioController::gauss_identity, GaussScenarioController::osftde}) {
@@ -355,7 +325,6 @@ std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool 
       rows.push_back(std::move(row));
     }
   }
-  if (nominal_out) *nominal_out = nominal;
   return rows;
 }
 

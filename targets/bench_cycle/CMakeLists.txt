@@ -32,7 +32,8 @@ add_custom_target(bench_source_revision
 # The counting scalar is a header of sim/: its include directory, without
 # building the sim library (nothing of it is linked).
 add_library(bench_cycle_deps INTERFACE)
-target_link_libraries(bench_cycle_deps INTERFACE osftde::core)
+# + the generated A_bar headers (the Panda's: sim/step_replay.hpp).
+target_link_libraries(bench_cycle_deps INTERFACE osftde::core osftde::generated)
 target_include_directories(bench_cycle_deps INTERFACE $<TARGET_PROPERTY:osftde_sim,INTERFACE_INCLUDE_DIRECTORIES>)
 
 add_executable(bench_cycle main.cpp harness.cpp)

@@ -13,8 +13,9 @@
 // q_j = q0_j + 0.1 rad sin(w t + 0.7 j), one period over the table, cycled
 // through; references fixed at q0's task values. Open loop: the measurements
 // are not the response of a plant to the torques, which is all a cost
-// benchmark needs. OSFTDE's A_bar = s A(q0) (s = 1 on the chains, 0.58 on the
-// Panda: a constant under-estimate), its inverse computed once here. The
+// benchmark needs. OSFTDE's A_bar = s A(q0) (s = 1 on the chains, its inverse
+// computed once here; on the Panda the generated header's, s = 0.5786, a
+// constant under-estimate: cmake/panda_nominal_inertia.cmake). The
 // input, gains, posture behaviour and A_bar are sim/step_replay.hpp's, which
 // the Cortex-M7 image's Panda run replays too.
 #pragma once
@@ -51,7 +52,11 @@ struct PlanarChainRobot {
   static constexpr Robot id = Robot::planar;
   static constexpr int dof = N;
   static constexpr const char* name = "planar chain";
-  static constexpr double nominal_inertia_scale = 1.0;
+  // OSFTDE's A_bar^-1 = A(q0)^-1.
+  static osftde::Mat<double, N, N> nominal_inertia_inverse(const osftde::PlanarChain<double, N>& model,
+                                                           const osftde::Vec<double, N>& q0) {
+    return osftde::sim::replay_nominal_inertia_inverse(model, q0, 1.0);
+  }
   template <typename S>
   using Model = osftde::PlanarChain<S, N>;
   using Position = osftde::EndEffectorPositionTask;
@@ -80,7 +85,11 @@ struct PandaRobot {
   static constexpr Robot id = Robot::panda;
   static constexpr int dof = 7;
   static constexpr const char* name = "Panda";
-  static constexpr double nominal_inertia_scale = osftde::sim::kPandaNominalInertiaScale;
+  // OSFTDE's A_bar^-1: the generated header's (sim/step_replay.hpp).
+  static osftde::Mat<double, 7, 7> nominal_inertia_inverse(const osftde::SpatialChain<double, 7>&,
+                                                           const osftde::Vec<double, 7>&) {
+    return osftde::sim::panda_nominal_inertia_inverse();
+  }
   template <typename S>
   using Model = osftde::SpatialChain<S, 7>;
   using Position = osftde::ToolPositionTask;
@@ -111,7 +120,7 @@ struct Point {
 
   Point() {
     osftde::update_task_context(model, q0, osftde::Vec<double, N>::Zero().eval(), false, context0);
-    nominal_inertia_inverse = osftde::sim::replay_nominal_inertia_inverse(model, q0, R::nominal_inertia_scale);
+    nominal_inertia_inverse = R::nominal_inertia_inverse(model, q0);
     table.resize(kTableSize);
     for (std::size_t s = 0; s < kTableSize; ++s) table[s] = osftde::sim::replay_sample<N>(q0, s);
   }

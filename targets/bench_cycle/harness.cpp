@@ -205,8 +205,9 @@ const char* const kNotes[][2] = {
               "parameters); k=1: ToolPositionTask (m=3); k=2: + ToolOrientationTask (m=3); k=3: + "
               "JointPostureTask<7> (m=7, posture = task); posture = null_space_behaviour (label k 2b): position + "
               "orientation + NullSpacePosture (rest = q_ready, kp = 25, kv = 10), the target configuration; input as "
-              "on the chains around q_ready = (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4); OSFTDE A_bar^-1 = (0.58 "
-              "A(q_ready))^-1"},
+              "on the chains around q_ready = (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4); OSFTDE A_bar^-1 = (s "
+              "A(q_ready))^-1 from osftde_generated/nominal_inertia_panda.hpp (s = 0.5786, "
+              "cmake/panda_nominal_inertia.cmake)"},
     {"gauss", "gauss_m2 / gauss_m1 / gauss_identity / gauss_torque_limit: GaussController with metric M^-2 (31) / "
               "M^-1 (32) / I (33) / diag(1/tau_max); k=1: position, k=2: position + orientation stacked into one "
               "task (not prioritised); null-space posture u0 on (rest = q0 or q_ready, kp = 25, kv = 10); tau_max: "

@@ -4,6 +4,7 @@
 # "Cortex-M7 image". Built only by a cross configure (the top-level CMakeLists.txt
 # stops after this folder).
 include(${PROJECT_SOURCE_DIR}/cmake/paper_nominal_inertia.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/panda_nominal_inertia.cmake)
 
 # Budgets: the regions of the linker script (an image that does not fit fails the
 # link) and the size report. The board itself has 4 MiB at 0x0 and 4 MiB at
@@ -48,6 +49,15 @@ add_custom_command(
   DEPENDS ${tool_depends}
   COMMENT "Choosing the nominal inertia A_bar for paper_arm (host tool)"
   VERBATIM)
+# The Panda's, for panda_replay.cpp (sim/step_replay.hpp).
+set(panda_nominal_header ${generated_dir}/osftde_generated/nominal_inertia_panda.hpp)
+add_custom_command(
+  OUTPUT ${panda_nominal_header}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
+  COMMAND ${tool} --model panda ${OSFTDE_PANDA_NOMINAL_ARGS} --name panda --out ${panda_nominal_header}
+  DEPENDS ${tool_depends}
+  COMMENT "Choosing the nominal inertia A_bar for panda (host tool)"
+  VERBATIM)
 
 # Last on every link line of this folder: newlib's libc and libm, libgcc.
 set(CMAKE_CXX_STANDARD_LIBRARIES "-Wl,--start-group -lc -lm -lgcc -Wl,--end-group")
@@ -84,7 +94,7 @@ function(osftde_m7_image target)
   set_property(TARGET ${target} APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/osftde_m7.ld)
 endfunction()
 
-osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_header})
+osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_header} ${panda_nominal_header})
 add_custom_command(TARGET osftde_m7 POST_BUILD
   COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DELF=$<TARGET_FILE:osftde_m7> -DFLASH_KIB=${OSFTDE_M7_FLASH_KIB}
           -DRAM_KIB=${OSFTDE_M7_RAM_KIB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/osftde_m7_size.txt

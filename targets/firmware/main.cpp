@@ -14,8 +14,9 @@
 // paper: E = none|inertia_5pct|params_5pct|payload_5pct, --duration and
 // --settle of the swing, period 1 ms. figure_eight: E = none|alternating_10pct,
 // --cycle-time 8 or 4 s per figure eight, --end-time ends the run early (0:
-// settle + ramp + two scored cycles), --grid-points the A_bar search's
-// postures per joint (default 3, as host_sim), period 2 ms by default: the Panda's four
+// settle + ramp + two scored cycles), A_bar the generated header's (the same as
+// host_sim's; --grid-points P is accepted and ignored: the grid is
+// cmake/panda_nominal_inertia.cmake's), period 2 ms by default: the Panda's four
 // drives on the first bus need 1275 bits per cycle (lean TPDO1), more than a
 // 1 Mbit/s bus carries in 1 ms, and the master refuses that (README, bus load).
 //
@@ -48,6 +49,7 @@
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/hal/linux/realtime.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
+#include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde/sim/paper_scenario.hpp"
@@ -65,7 +67,7 @@ struct Options {
   std::string robot = "paper_3dof", scenario = "paper", controller = "osftde", model_error = "none";
   int split = -1, node_base = 1;
   double duration = 4.0, settle = 1.0, period = -1.0, cycle_time = 4.0, end_time = 0.0;
-  int grid_points = 3;  // figure_eight: A_bar search, postures per joint (3: host_sim's Table I)
+  int grid_points = 0;  // --grid-points: ignored (A_bar comes from the generated header), kept for old command lines
   bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
   bool timing_step = true;  // --no-step: the exchange alone, without the shipped control step
   int drives = 0, cycles = 1000;
@@ -145,7 +147,9 @@ Options parse(int argc, char** argv) {
   if (o.period < 0) o.period = o.robot == "panda" ? 2e-3 : 1e-3;
   if (!(o.period >= 1e-4 && o.period <= 1e-2)) usage("--period must be within 0.1..10 ms");
   if (!(o.cycle_time > 0.0) || !(o.end_time >= 0.0)) usage("--cycle-time must be > 0, --end-time >= 0");
-  if (o.grid_points < 1 || o.grid_points > 5) usage("--grid-points must be 1..5");
+  if (o.grid_points != 0)
+    std::fprintf(stderr, "firmware: --grid-points ignored: A_bar is the generated header's "
+                         "(cmake/panda_nominal_inertia.cmake)\n");
   return o;
 }
 
@@ -271,12 +275,9 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
   if (!parse_gauss_error(opt.model_error, err)) usage("unknown --model-error for --scenario figure_eight");
   sim::GaussScenarioOptions o;
   o.period = opt.period;
-  o.grid_points = opt.grid_points;
-  // A_bar for the controller's model: host_sim's grid search (P^7 postures),
-  // done here before bring-up (offline work, never in the control path). With
-  // P = 3 it takes ~19 s in the ASan build, ~1 s with P = 2.
-  const sim::GaussNominalInertia nominal =
-      sim::choose_gauss_nominal_inertia(sim::gauss_case_models(err, o.relative_error).controller, o);
+  // A_bar for the controller's model, chosen offline at build time (the same
+  // as host_sim's: sim/gauss_nominal_inertia.hpp).
+  const sim::GaussNominalInertia nominal = sim::gauss_nominal_inertia(err);
   std::printf("figure eight: %.1f s per cycle, period %.1f ms; A_bar = %.4f A(q_rest), worst energy norm %.4f%s\n",
               opt.cycle_time, o.period * 1e3, nominal.scale, nominal.worst_energy_norm,
               nominal.admissible ? "" : " (NOT admissible)");

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "osftde/hal/linux/realtime.hpp"
+#include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
@@ -94,11 +95,12 @@ bool run_gauss_paper(const std::string& out_dir) {
               "model error alternating_10pct: the controller's link masses and inertias x(1 + %.2f, 1 - %.2f, ...)\n",
               2 * o.height, o.width, o.settle_time, o.ramp_time, o.scored_cycles, 1.0 / o.period, o.substeps, o.kp,
               o.kd, o.kp0, o.kd0, o.relative_error, o.relative_error);
-  std::vector<GaussNominalInertia> nominal;
-  const auto rows = run_gauss_table1(o, /*keep_rows=*/true, &nominal);
+  const std::vector<GaussNominalInertia> nominal = gauss_nominal_inertias();
+  const auto rows = run_gauss_table1(o, nominal, /*keep_rows=*/true);
   for (std::size_t i = 0; i < nominal.size(); ++i)
     std::printf("OSFTDE A_bar[%s]: s = %.4f x A_model(q_rest); worst energy norm over the +/-%.2f rad grid %.3f%s\n",
-                i == 0 ? "none" : "alternating_10pct", nominal[i].scale, o.grid_half_width,
+                i == 0 ? "none" : "alternating_10pct", nominal[i].scale,
+                gauss_nominal_inertia_table(GaussModelError::none).grid_half_width_deg * osftde::kPi / 180.0,
                 nominal[i].worst_energy_norm, nominal[i].admissible ? "" : " (NOT admissible)");
   print_gauss_table1(stdout, rows);
   bool ok = write_gauss_table1_json((fs::path(out_dir) / "gauss_table1.json").string(), rows, o, nominal);

@@ -2,11 +2,14 @@
 // ||I - A(q)^-1 A_bar|| < 1 over a grid of postures of a robot model, chooses
 // the scale s of A_bar = s A(q_center), reports the worst case and the
 // admissible range of s, and writes A_bar and A_bar^-1 as a header of constexpr
-// data for the firmware. Run at build time (see targets/CMakeLists.txt).
+// data for the firmware. Run at build time (see targets/CMakeLists.txt; the
+// grids and criteria: cmake/paper_nominal_inertia.cmake for the paper's arm,
+// cmake/panda_nominal_inertia.cmake for the Panda). N-generic: the paper's
+// 3-joint planar arm and the 7-joint Panda go through the same code.
 //
-//   nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct
-//       --center DEG,DEG,DEG --half-width DEG --points P [--norm energy|norm2]
-//       --name IDENT --out FILE.hpp
+//   nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct|panda|panda_alternating_10pct
+//       (--center DEG,...|--center-rad RAD,...) (--half-width DEG|--half-width-rad RAD) --points P
+//       [--norm energy|norm2] [--norm2-box on|off] --name IDENT --out FILE.hpp
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,129 +17,188 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
-#include "osftde/sim/nominal_inertia_design.hpp"
+#include "osftde/controller_common.hpp"
 #include "osftde/planar_chain.hpp"
+#include "osftde/sim/nominal_inertia_design.hpp"
+#include "osftde/sim/panda_model_error.hpp"
+#include "osftde/spatial_chain.hpp"
 
 namespace {
 using namespace osftde;
-using Arm = PlanarChain<double, 3>;
 constexpr double kDeg = kPi / 180.0;
 
 int usage(const char* why) {
   std::fprintf(stderr,
                "nominal_inertia_tool: %s\n"
-               "usage: nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct --center D,D,D\n"
-               "       --half-width DEG --points P [--norm energy|norm2] --name IDENT --out FILE.hpp\n",
+               "usage: nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct|panda|panda_alternating_10pct\n"
+               "       (--center D,...|--center-rad R,...) (--half-width DEG|--half-width-rad RAD) --points P\n"
+               "       [--norm energy|norm2] [--norm2-box on|off] --name IDENT --out FILE.hpp\n",
                why);
   return 2;
 }
 
-bool parse_model(const std::string& name, Arm& out) {
-  if (name == "paper_arm") {
-    out = paper_3dof_arm<double>();
-    return true;
+struct Options {
+  std::string model_name, name, out_path, norm_name = "energy";
+  std::vector<double> center;  // [rad]
+  double half_width = -1.0;      // [rad]
+  double half_width_deg = -1.0;  // the same in degrees, as given (or converted once)
+  int points = 0;
+  bool norm2_box = true;       // search the largest box where ||.||_2 < 1 (3^7 SVDs per probe on the Panda)
+};
+
+bool parse_list(const std::string& v, double unit, std::vector<double>& out) {
+  out.clear();
+  std::stringstream s(v);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0') return false;
+    out.push_back(x * unit);
   }
-  if (name == "paper_arm_alternating_5pct") {  // links +5%, -5%, +5% in mass and inertia
-    out = scale_link_inertia(paper_3dof_arm<double>(), {0.05, -0.05, 0.05});
-    return true;
-  }
-  return false;
+  return !out.empty();
 }
 
-std::string matrix_literal(const Mat<double, 3, 3>& m) {
+template <int N>
+std::string matrix_literal(const Mat<double, N, N>& m) {
   std::ostringstream s;
   s.precision(17);
   s << "{";
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) s << (r || c ? ", " : "") << m(r, c);
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) s << (r || c ? ", " : "") << m(r, c);
   s << "}";
   return s.str();
 }
-}  // namespace
 
-int main(int argc, char** argv) {
-  std::string model_name, name, out_path, norm_name = "energy";
-  Vec<double, 3> center = Vec<double, 3>::Zero();
-  double half_width_deg = -1.0;
-  int points = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
-    const std::string v = argv[++i];
-    if (a == "--model") model_name = v;
-    else if (a == "--name") name = v;
-    else if (a == "--out") out_path = v;
-    else if (a == "--norm") norm_name = v;
-    else if (a == "--half-width") half_width_deg = std::atof(v.c_str());
-    else if (a == "--points") points = std::atoi(v.c_str());
-    else if (a == "--center") {
-      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &center(0), &center(1), &center(2)) != 3)
-        return usage("--center needs three comma-separated angles in degrees");
-      center *= kDeg;
-    } else {
-      return usage(("unknown option " + a).c_str());
-    }
-  }
-  Arm model;
-  if (!parse_model(model_name, model)) return usage(("unknown model '" + model_name + "'").c_str());
-  if (name.empty() || out_path.empty()) return usage("--name and --out are required");
-  if (!(half_width_deg >= 0.0) || points < 1) return usage("--half-width >= 0 and --points >= 1 are required");
-  if (norm_name != "energy" && norm_name != "norm2") return usage("--norm is energy or norm2");
-  const TdeNorm norm = norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
+template <int N>
+std::string vector_literal(const Vec<double, N>& v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "{";
+  for (int i = 0; i < N; ++i) s << (i ? ", " : "") << v(i);
+  s << "}";
+  return s.str();
+}
 
-  auto inertia_at = [&](const Vec<double, 3>& q) {
-    PlanarKinematics<double, 3> kin;
+template <int N>
+std::string degrees(const Vec<double, N>& q) {
+  std::ostringstream s;
+  s.precision(1);
+  s << std::fixed << "(";
+  for (int i = 0; i < N; ++i) s << (i ? ", " : "") << q(i) / kDeg;
+  s << ")";
+  return s.str();
+}
+
+// The search, the report and the header for a model of N joints.
+template <typename Model>
+int run(const Model& model, const Options& o) {
+  constexpr int N = Model::dof;
+  if (static_cast<int>(o.center.size()) != N)
+    return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
+  Vec<double, N> center;
+  for (int i = 0; i < N; ++i) center(i) = o.center[i];
+  const TdeNorm norm = o.norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
+
+  auto inertia_at = [&](const Vec<double, N>& q) {
+    typename model_traits<Model>::Kinematics kin;
     forward_kinematics(model, q, kin);
     return mass_matrix(model, kin);
   };
-  const Vec<double, 3> hw = Vec<double, 3>::Constant(half_width_deg * kDeg);
-  const PostureGrid<double, 3> grid{center - hw, center + hw, points};
-  const Mat<double, 3, 3> shape = inertia_at(center);
-  const NominalInertiaReport<double, 3> r = choose_nominal_inertia<double, 3>(inertia_at, grid, shape, norm);
-  const double worst_energy = worst_tde_norm<double, 3>(inertia_at, grid, shape, r.scale, TdeNorm::energy);
-  const double worst_norm2 = worst_tde_norm<double, 3>(inertia_at, grid, shape, r.scale, TdeNorm::norm2);
+  const Vec<double, N> hw = Vec<double, N>::Constant(o.half_width);
+  const PostureGrid<double, N> grid{center - hw, center + hw, o.points};
+  const Mat<double, N, N> shape = inertia_at(center);
+  const NominalInertiaReport<double, N> r = choose_nominal_inertia<double, N>(inertia_at, grid, shape, norm);
+  const double worst_energy = worst_tde_norm<double, N>(inertia_at, grid, shape, r.scale, TdeNorm::energy);
+  const double worst_norm2 = worst_tde_norm<double, N>(inertia_at, grid, shape, r.scale, TdeNorm::norm2);
 
-  // Largest box (same point density) around the centre where ||.||_2 < 1 at s.
-  double lo = 0.0, hi = half_width_deg > 0 ? half_width_deg : 1.0;
-  auto norm2_ok = [&](double w) {
-    const Vec<double, 3> h = Vec<double, 3>::Constant(w * kDeg);
-    return worst_tde_norm<double, 3>(inertia_at, PostureGrid<double, 3>{center - h, center + h, points}, shape,
-                                     r.scale, TdeNorm::norm2) < 1.0;
-  };
-  while (norm2_ok(hi) && hi < 180.0) hi *= 2.0;
-  for (int it = 0; it < 30; ++it) (norm2_ok(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+  // Largest box (same point density) around the centre where ||.||_2 < 1 at s
+  // (-1 in the header when not searched).
+  double lo = -1.0;
+  if (o.norm2_box) {
+    lo = 0.0;
+    double hi = o.half_width_deg > 0 ? o.half_width_deg : 1.0;
+    auto norm2_ok = [&](double w) {
+      const Vec<double, N> h = Vec<double, N>::Constant(w * kDeg);
+      return worst_tde_norm<double, N>(inertia_at, PostureGrid<double, N>{center - h, center + h, o.points}, shape,
+                                       r.scale, TdeNorm::norm2) < 1.0;
+    };
+    while (norm2_ok(hi) && hi < 180.0) hi *= 2.0;
+    for (int it = 0; it < 30; ++it) (norm2_ok(0.5 * (lo + hi)) ? lo : hi) = 0.5 * (lo + hi);
+  }
 
-  std::printf("nominal inertia '%s' for model %s, A_bar = s A(q_c), q_c = (%.1f, %.1f, %.1f) deg\n", name.c_str(),
-              model_name.c_str(), center(0) / kDeg, center(1) / kDeg, center(2) / kDeg);
-  std::printf("  grid: +/- %.1f deg per joint, %d points per joint (%ld postures), criterion %s\n", half_width_deg,
-              points, grid.size(), norm_name.c_str());
-  std::printf("  chosen s = %.4f; worst over grid: energy norm %.4f, 2-norm %.4f at q = (%.1f, %.1f, %.1f) deg\n",
-              r.scale, worst_energy, worst_norm2, r.worst_posture(0) / kDeg, r.worst_posture(1) / kDeg,
-              r.worst_posture(2) / kDeg);
+  std::printf("nominal inertia '%s' for model %s, A_bar = s A(q_c), q_c = %s deg\n", o.name.c_str(),
+              o.model_name.c_str(), degrees<N>(center).c_str());
+  std::printf("  grid: +/- %.4g deg (%.4g rad) per joint, %d points per joint (%ld postures), criterion %s\n",
+              o.half_width_deg, o.half_width, o.points, grid.size(), o.norm_name.c_str());
+  std::printf("  chosen s = %.4f; worst over grid: energy norm %.4f, 2-norm %.4f at q = %s deg\n", r.scale,
+              worst_energy, worst_norm2, degrees<N>(r.worst_posture).c_str());
   if (r.admissible)
-    std::printf("  admissible scales (%s < 1 everywhere): %.4f < s < %.4f\n", norm_name.c_str(), r.admissible_min,
+    std::printf("  admissible scales (%s < 1 everywhere): %.4f < s < %.4f\n", o.norm_name.c_str(), r.admissible_min,
                 r.admissible_max);
   else
-    std::printf("  NOT admissible: no scale keeps the %s condition below 1 on this grid\n", norm_name.c_str());
-  std::printf("  ||I - A^-1 A_bar||_2 < 1 holds within +/- %.1f deg of q_c at this s\n", lo);
+    std::printf("  NOT admissible: no scale keeps the %s condition below 1 on this grid\n", o.norm_name.c_str());
+  if (o.norm2_box) std::printf("  ||I - A^-1 A_bar||_2 < 1 holds within +/- %.1f deg of q_c at this s\n", lo);
   if (!r.admissible) {
-    std::fprintf(stderr, "nominal_inertia_tool: condition violated; refusing to emit %s\n", out_path.c_str());
+    std::fprintf(stderr, "nominal_inertia_tool: condition violated; refusing to emit %s\n", o.out_path.c_str());
     return 1;
   }
 
-  std::ofstream f(out_path);
+  std::ofstream f(o.out_path);
   f.precision(17);
   f << "// Generated by targets/nominal_inertia_tool; do not edit.\n"
     << "#pragma once\n#include \"osftde/nominal_inertia_table.hpp\"\n"
     << "namespace osftde::generated {\n"
-    << "inline constexpr NominalInertiaTable<3> " << name << " = {\n"
-    << "    \"" << model_name << "\", \"A(q_center)\", \"" << norm_name << "\",\n"
+    << "inline constexpr NominalInertiaTable<" << N << "> " << o.name << " = {\n"
+    << "    \"" << o.model_name << "\", \"A(q_center)\", \"" << o.norm_name << "\",\n"
     << "    " << r.scale << ", " << worst_energy << ", " << worst_norm2 << ", " << r.admissible_min << ", "
-    << r.admissible_max << ", " << lo << ", " << half_width_deg << ", " << points << ",\n"
-    << "    {" << center(0) << ", " << center(1) << ", " << center(2) << "},\n"
-    << "    " << matrix_literal(r.nominal_inertia) << ",\n"
-    << "    " << matrix_literal(r.nominal_inertia_inverse) << "};\n"
+    << r.admissible_max << ", " << lo << ", " << o.half_width_deg << ", " << o.points << ",\n"
+    << "    " << vector_literal<N>(center) << ",\n"
+    << "    " << matrix_literal<N>(r.nominal_inertia) << ",\n"
+    << "    " << matrix_literal<N>(r.nominal_inertia_inverse) << "};\n"
     << "}  // namespace osftde::generated\n";
   return f ? 0 : 1;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
+    const std::string v = argv[++i];
+    if (a == "--model") o.model_name = v;
+    else if (a == "--name") o.name = v;
+    else if (a == "--out") o.out_path = v;
+    else if (a == "--norm") o.norm_name = v;
+    else if (a == "--half-width") {
+      o.half_width_deg = std::atof(v.c_str());
+      o.half_width = o.half_width_deg * kDeg;
+    } else if (a == "--half-width-rad") {
+      o.half_width = std::atof(v.c_str());
+      o.half_width_deg = o.half_width / kDeg;
+    }
+    else if (a == "--points") o.points = std::atoi(v.c_str());
+    else if (a == "--norm2-box") {
+      if (v != "on" && v != "off") return usage("--norm2-box is on or off");
+      o.norm2_box = v == "on";
+    } else if (a == "--center" || a == "--center-rad") {
+      if (!parse_list(v, a == "--center" ? kDeg : 1.0, o.center))
+        return usage((a + " needs comma-separated numbers").c_str());
+    } else {
+      return usage(("unknown option " + a).c_str());
+    }
+  }
+  if (o.name.empty() || o.out_path.empty()) return usage("--name and --out are required");
+  if (!(o.half_width >= 0.0) || o.points < 1) return usage("--half-width >= 0 and --points >= 1 are required");
+  if (o.norm_name != "energy" && o.norm_name != "norm2") return usage("--norm is energy or norm2");
+  if (o.model_name == "paper_arm") return run(paper_3dof_arm<double>(), o);
+  if (o.model_name == "paper_arm_alternating_5pct")  // links +5%, -5%, +5% in mass and inertia
+    return run(scale_link_inertia(paper_3dof_arm<double>(), {0.05, -0.05, 0.05}), o);
+  if (o.model_name == "panda") return run(models::panda<double>(), o);
+  if (o.model_name == "panda_alternating_10pct")  // the Gauss scenario's alternating_10pct controller model
+    return run(sim::panda_alternating_model<double>(0.1), o);
+  return usage(("unknown model '" + o.model_name + "'").c_str());
 }

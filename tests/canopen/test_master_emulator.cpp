@@ -9,6 +9,7 @@
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/sim/drive_emulator.hpp"
+#include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_scenario.hpp"
 #include "osftde/sim/planar_plant.hpp"
@@ -566,7 +567,6 @@ TEST(MasterWithEmulator, PandaFigureEightOnSevenDrivesOverTwoBusesEqualsTheInPro
   }
   sim::GaussScenarioOptions o;
   o.period = 2e-3;
-  o.grid_points = 2;  // A_bar from 2^7 postures (3^7: 19 s of this test under ASan)
   mc.period = 2 * kNsPerMs;
   sim::SpatialPlant<double, 7>::Config pc;
   pc.model = models::panda<double>();
@@ -587,8 +587,7 @@ TEST(MasterWithEmulator, PandaFigureEightOnSevenDrivesOverTwoBusesEqualsTheInPro
   STRCMP_EQUAL("", master.error_text());
   CHECK(master.bus_utilisation(0) < 0.7);  // 1275 of 2000 bits
 
-  const sim::GaussNominalInertia nominal =
-      sim::choose_gauss_nominal_inertia(sim::gauss_case_models(sim::GaussModelError::none, o.relative_error).controller, o);
+  const sim::GaussNominalInertia nominal = sim::gauss_nominal_inertia(sim::GaussModelError::none);
   CHECK_TRUE(nominal.admissible);
   sim::BusCaseOptions b;
   b.collect_timeout = 5 * kNsPerMs;

@@ -4,6 +4,7 @@
 // closed loop (Theorem 3 through the plant), and the model-error ranking.
 #include <cmath>
 
+#include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -54,7 +55,6 @@ GaussScenarioOptions short_options() {
   o.settle_time = 0.2;
   o.ramp_time = 1.0;
   o.scored_cycles = 1;
-  o.grid_points = 2;
   return o;
 }
 }  // namespace
@@ -77,7 +77,7 @@ TEST(GaussScenario, ExactModelTracksTheFigureEight) {
 TEST(GaussScenario, TimeDelayEstimationBeatsTheWrongModel) {
   const GaussScenarioOptions o = short_options();
   const GaussCaseModels models = gauss_case_models(GaussModelError::alternating_10pct, o.relative_error);
-  const GaussNominalInertia nominal = choose_gauss_nominal_inertia(models.controller, o);
+  const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::alternating_10pct);
   CHECK_TRUE(nominal.admissible);
   const GaussCaseResult m2 =
       run_gauss_case(GaussScenarioController::gauss_m2, GaussModelError::alternating_10pct, 4.0, o, nominal, false);

@@ -8,8 +8,10 @@
 
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/models/panda.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/in_process_bus.hpp"
 #include "osftde/sim/planar_plant.hpp"
+#include "osftde_generated/nominal_inertia_panda_alternating_10pct.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -29,10 +31,10 @@ TEST(SpatialControl, OsftdeFourLevelsOnThePandaHoldsThePoseAndUsesTheNullSpace) 
   }
   const Vec<double, 7> q0 = (Vec<double, 7>() << 0.0, -kPi / 4, 0.0, -3 * kPi / 4, 0.0, kPi / 2, kPi / 4).finished();
   SpatialKinematics<double, 7> kin;
-  forward_kinematics(belief, q0, kin);
   Controller::Config c;
   c.kinematics = belief;
-  c.nominal_inertia_inverse = (0.58 * mass_matrix(belief, kin)).inverse();
+  // The Gauss scenario's A_bar for this (alternating 10 %) model: s = 0.5793 of A_belief(q0).
+  c.nominal_inertia_inverse = table_matrix<double, 7>(generated::panda_alternating_10pct.nominal_inertia_inverse);
   c.torque_limit = (Vec<double, 7>() << 87, 87, 87, 87, 12, 12, 12).finished();
   auto set_gains = [](auto& g, double kp, double kv) {
     g.kp.setConstant(kp);

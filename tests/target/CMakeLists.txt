@@ -80,7 +80,7 @@ add_test(NAME target.m7_panda_step
 set_tests_properties(target.m7_panda_step PROPERTIES LABELS target TIMEOUT 180
   FIXTURES_REQUIRED m7_toolchain FIXTURES_SETUP m7_panda_log)
 add_executable(m7_panda_compare m7_panda_compare.cpp)
-target_link_libraries(m7_panda_compare PRIVATE osftde::core osftde::core_float)
+target_link_libraries(m7_panda_compare PRIVATE osftde::core osftde::core_float osftde::generated)
 target_include_directories(m7_panda_compare PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 target_compile_options(m7_panda_compare PRIVATE ${OSFTDE_WARNINGS})
 add_test(NAME target.m7_panda_matches_host COMMAND m7_panda_compare ${m7_panda_log})

@@ -22,7 +22,9 @@
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/models/panda.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/counting_scalar.hpp"
+#include "osftde_generated/nominal_inertia_panda.hpp"
 #include "panda_instances.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -48,6 +50,9 @@ template <int N_>
 struct Planar {
   static constexpr int N = N_;
   static constexpr double scale = 1.0;  // A_bar = A(q0)
+  static Mat<double, N, N> nominal_inertia_inverse(const Mat<double, N, N>& a_q0) {
+    return (scale * a_q0).llt().solve(Mat<double, N, N>::Identity());
+  }
   static constexpr bool posture = false;
   using Position = EndEffectorPositionTask;
   using Orientation = EndEffectorOrientationTask;
@@ -62,7 +67,10 @@ struct Planar {
 
 struct PandaTarget {
   static constexpr int N = 7;
-  static constexpr double scale = 0.58;  // A_bar = 0.58 A(q_ready)
+  // A_bar = s A(q_ready), the generated header's (cmake/panda_nominal_inertia.cmake)
+  static Mat<double, N, N> nominal_inertia_inverse(const Mat<double, N, N>&) {
+    return table_matrix<double, N>(generated::panda.nominal_inertia_inverse);
+  }
   static constexpr bool posture = true;  // + the null-space posture behaviour
   using Position = ToolPositionTask;
   using Orientation = ToolOrientationTask;
@@ -90,9 +98,9 @@ std::array<std::uint64_t, 3> step_flops() {
   typename C::Config config{};
   const Model model = Robot::template model<Counted>();
   if constexpr (std::is_same_v<C, OsftdeController<Model, typename Robot::Position, typename Robot::Orientation>>) {
-    const Mat<double, N, N> a_bar = Robot::scale * mass_matrix(model_d, context0.kin);
     config.kinematics = model;
-    config.nominal_inertia_inverse = a_bar.llt().solve(Mat<double, N, N>::Identity()).template cast<Counted>();
+    config.nominal_inertia_inverse =
+        Robot::nominal_inertia_inverse(mass_matrix(model_d, context0.kin)).template cast<Counted>();
     config.period = Counted(1e-3);
   } else {
     config.inertia_model = model;

@@ -63,10 +63,9 @@ struct GaussScenarioOptions {
   Vec<double, 7> joint_max = (Vec<double, 7>() << 2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973).finished();
   Vec<double, 7> joint_velocity_limit = (Vec<double, 7>() << 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61).finished();
   Vec<double, 7> joint_margin = Vec<double, 7>::Constant(0.1);
-  // A_bar = s A_model(q_rest); s chosen over a grid of +/- grid_half_width per
-  // joint (grid_points per joint) by the energy norm of I - A^-1 A_bar.
-  double grid_half_width = 0.3;
-  int grid_points = 3;
+  // OSFTDE's A_bar = s A_model(q_rest) is chosen offline, at build time
+  // (targets/nominal_inertia_tool; grid and criterion in
+  // cmake/panda_nominal_inertia.cmake): sim/gauss_nominal_inertia.hpp.
 };
 
 // Phase of the figure eight and its derivatives.
@@ -77,14 +76,14 @@ struct FigureEight {
   void sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<double, 3>& xdd) const;
 };
 
-// A_bar chosen for one controller model.
+// A_bar for one controller model (from the generated header of that model:
+// gauss_nominal_inertia(), sim/gauss_nominal_inertia.hpp).
 struct GaussNominalInertia {
   Mat<double, 7, 7> nominal_inertia = Mat<double, 7, 7>::Identity();
   Mat<double, 7, 7> nominal_inertia_inverse = Mat<double, 7, 7>::Identity();
   double scale = 1.0, worst_energy_norm = 0.0;
   bool admissible = false;
 };
-GaussNominalInertia choose_gauss_nominal_inertia(const SpatialChain<double, 7>& model, const GaussScenarioOptions& o);
 
 // True plant and the controller's model for a model error.
 struct GaussCaseModels {
@@ -117,9 +116,11 @@ struct GaussTableRow {
   GaussCaseResult slow, fast;
 };
 
-// Every controller x model error at 8 s and 4 s per cycle.
-std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool keep_rows,
-                                            std::vector<GaussNominalInertia>* nominal_out = nullptr);
+// Every controller x model error at 8 s and 4 s per cycle; OSFTDE's A_bar
+// nominal[0] for the exact model, nominal[1] for alternating_10pct
+// (gauss_nominal_inertias(), sim/gauss_nominal_inertia.hpp).
+std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal,
+                                            bool keep_rows);
 void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows);
 bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
                              const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal);

@@ -10,7 +10,10 @@
 // cost benchmark (and a comparison of two builds' torques) needs. Task gains
 // K_p = 100 /s^2, K_v = 20 /s, as in the paper scenario; the null-space
 // posture behaviour a PD towards q0, K_P0 = 25 /s^2, K_D0 = 10 /s. OSFTDE's
-// A_bar = s A(q0), a constant (s = 0.58 on the Panda: an under-estimate).
+// A_bar = s A(q0), a constant; on the Panda the generated header's
+// (osftde_generated/nominal_inertia_panda.hpp, grid and criterion in
+// cmake/panda_nominal_inertia.cmake: s = 0.5786, an under-estimate), the same
+// A_bar as the Gauss scenario's and the firmware's.
 //
 // The Panda target configuration (bench_cycle's osftde:panda:2b):
 // OsftdeController<SpatialChain<S, 7>, ToolPositionTask, ToolOrientationTask>
@@ -26,7 +29,9 @@
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/linalg.hpp"
 #include "osftde/models/panda.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/spatial_tasks.hpp"
+#include "osftde_generated/nominal_inertia_panda.hpp"
 
 namespace osftde::sim {
 
@@ -81,7 +86,10 @@ Mat<double, N, N> replay_nominal_inertia_inverse(const Model& model, const Vec<d
 inline Vec<double, 7> panda_ready_posture() {
   return (Vec<double, 7>() << 0.0, -kPi / 4, 0.0, -3 * kPi / 4, 0.0, kPi / 2, kPi / 4).finished();
 }
-constexpr double kPandaNominalInertiaScale = 0.58;
+// The Panda's A_bar^-1 (exact model), as the offline tool wrote it.
+inline Mat<double, 7, 7> panda_nominal_inertia_inverse() {
+  return table_matrix<double, 7>(generated::panda.nominal_inertia_inverse);
+}
 
 template <typename S>
 using PandaTargetOsftde = OsftdeController<SpatialChain<S, 7>, ToolPositionTask, ToolOrientationTask>;
@@ -114,12 +122,10 @@ class PandaTargetReplay {
 
  private:
   static typename Controller::Config config() {
-    const SpatialChain<double, 7> model = models::panda<double>();
     const Vec<double, 7> q0 = panda_ready_posture();
     typename Controller::Config c{};
     c.kinematics = models::panda<S>();
-    c.nominal_inertia_inverse =
-        replay_nominal_inertia_inverse(model, q0, kPandaNominalInertiaScale).template cast<S>();
+    c.nominal_inertia_inverse = panda_nominal_inertia_inverse().template cast<S>();
     c.period = S(kReplayPeriod);
     c.gains = std::make_tuple(replay_task_gains<S, ToolPositionTask::dim>(),
                               replay_task_gains<S, ToolOrientationTask::dim>());

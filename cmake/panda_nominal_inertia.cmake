@@ -1,0 +1,13 @@
+# The offline A_bar of the Panda (targets/nominal_inertia_tool), one definition
+# for every build that generates it (the host's targets/, the Cortex-M7 image),
+# so that host_sim's Gauss Table I, the firmware's figure eight, the benchmark,
+# the step replay and the Cortex-M7 image run the same A_bar: grid +/- 0.3 rad
+# per joint around the ready posture q_ready = (0, -pi/4, 0, -3pi/4, 0, pi/2,
+# pi/4) rad (written to 17 digits, so the grid is bit for bit the one the Gauss
+# scenario used to search at start-up), 3 points per joint (3^7 = 2187
+# postures), scale chosen by the energy norm. The 2-norm box search is off
+# (--norm2-box off): on 7 joints it would cost some 30 further passes over the
+# grid, for a figure nothing reads.
+set(OSFTDE_PANDA_NOMINAL_ARGS
+    --center-rad 0.0,-0.7853981633974483,0.0,-2.356194490192345,0.0,1.5707963267948966,0.7853981633974483
+    --half-width-rad 0.3 --points 3 --norm energy --norm2-box off)
