@@ -37,6 +37,18 @@ foreach(variant paper_arm paper_arm_alternating_5pct panda panda_alternating_10p
     VERBATIM)
   list(APPEND nominal_headers ${header})
 endforeach()
+# Beyond the paper: the scheduled A_bar of the paper's arm, for the model of the
+# sweep's rows (params_5pct: the alternating +5/-5/+5 % model).
+set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp)
+add_custom_command(
+  OUTPUT ${header}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
+  COMMAND nominal_inertia_tool --model paper_arm_alternating_5pct ${OSFTDE_NOMINAL_SCHEDULE_ARGS}
+          --name paper_arm_alternating_5pct_schedule --out ${header}
+  DEPENDS nominal_inertia_tool
+  COMMENT "Choosing the scheduled nominal inertia of paper_arm_alternating_5pct (offline TDE stability check per cell)"
+  VERBATIM)
+list(APPEND nominal_headers ${header})
 add_custom_target(osftde_nominal_inertia_headers DEPENDS ${nominal_headers})
 add_library(osftde_generated INTERFACE)
 add_library(osftde::generated ALIAS osftde_generated)

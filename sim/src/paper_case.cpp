@@ -63,6 +63,7 @@ PaperOsftde::Config paper_osftde_config(const PaperCaseModels& models, const Nom
   c.correction.ideal_velocity_gain = o.tde_ideal_velocity_gain;
   c.correction.switching_gain = o.tde_switching_gain;
   c.correction.boundary_layer = o.tde_boundary_layer;
+  c.schedule = nominal.schedule;
   return c;
 }
 

@@ -103,13 +103,21 @@ bool write_case_csv(const std::string& path, const PaperCaseResult& r) {
 }
 
 std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& base, const PaperNominalInertias& nominal,
-                                            PaperModelError e, const std::vector<double>& amplitudes_deg) {
+                                            PaperModelError e, const std::vector<double>& amplitudes_deg,
+                                            const NominalInertiaSchedule<3>* schedule) {
   std::vector<SweepPoint> out;
   for (double a : amplitudes_deg) {
     PaperScenarioOptions o = base;
     o.swing_amplitude_deg = a;
-    out.push_back({a, run_paper_case(PaperController::osf, e, o, nominal_for(e, nominal), false),
-                   run_paper_case(PaperController::osftde, e, o, nominal_for(e, nominal), false)});
+    SweepPoint p{a, run_paper_case(PaperController::osf, e, o, nominal_for(e, nominal), false),
+                 run_paper_case(PaperController::osftde, e, o, nominal_for(e, nominal), false)};
+    if (schedule) {
+      NominalInertia scheduled = nominal_for(e, nominal);
+      scheduled.schedule = schedule;
+      p.scheduled = true;
+      p.osftde_scheduled = run_paper_case(PaperController::osftde, e, o, scheduled, false);
+    }
+    out.push_back(std::move(p));
   }
   return out;
 }
@@ -117,12 +125,20 @@ std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& base, co
 void print_amplitude_sweep(std::FILE* f, const std::vector<SweepPoint>& sweep, PaperModelError e) {
   std::fprintf(f, "\nWhere a constant A_bar stops working: orientation swing amplitude sweep (%s)\n", to_string(e));
   std::fprintf(f, "(TDE condition: max along the flown path of ||I - A(q)^-1 A_bar|| in the energy norm / 2-norm)\n");
-  std::fprintf(f, "%10s | %12s %12s | %12s %12s | %8s %8s\n", "swing[deg]", "OSF dev[m]", "OSF ori[deg]",
+  const bool scheduled = !sweep.empty() && sweep.front().scheduled;
+  std::fprintf(f, "%10s | %12s %12s | %12s %12s | %8s %8s", "swing[deg]", "OSF dev[m]", "OSF ori[deg]",
                "TDE dev[m]", "TDE ori[deg]", "energy", "2-norm");
-  for (const auto& p : sweep)
-    std::fprintf(f, "%10.1f | %12.3e %12.3e | %12.3e %12.3e | %8.3f %8.3f\n", p.amplitude_deg,
+  if (scheduled) std::fprintf(f, " | %12s %12s %8s", "sched dev[m]", "sched ori", "energy");
+  std::fprintf(f, "\n");
+  for (const auto& p : sweep) {
+    std::fprintf(f, "%10.1f | %12.3e %12.3e | %12.3e %12.3e | %8.3f %8.3f", p.amplitude_deg,
                  p.osf.max_ee_deviation_m, p.osf.max_orientation_error_deg, p.osftde.max_ee_deviation_m,
                  p.osftde.max_orientation_error_deg, p.osftde.max_tde_energy_norm, p.osftde.max_tde_norm2);
+    if (p.scheduled)
+      std::fprintf(f, " | %12.3e %12.3e %8.3f", p.osftde_scheduled.max_ee_deviation_m,
+                   p.osftde_scheduled.max_orientation_error_deg, p.osftde_scheduled.max_tde_energy_norm);
+    std::fprintf(f, "\n");
+  }
 }
 
 bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e) {
@@ -136,7 +152,14 @@ bool write_amplitude_sweep_json(const std::string& path, const std::vector<Sweep
       << ", \"osftde_max_ee_deviation_m\": " << json_number(p.osftde.max_ee_deviation_m)
       << ", \"osftde_max_orientation_error_deg\": " << json_number(p.osftde.max_orientation_error_deg)
       << ", \"max_tde_energy_norm\": " << json_number(p.osftde.max_tde_energy_norm)
-      << ", \"max_tde_norm2\": " << json_number(p.osftde.max_tde_norm2) << "}"
+      << ", \"max_tde_norm2\": " << json_number(p.osftde.max_tde_norm2);
+    if (p.scheduled)
+      f << ", \"osftde_scheduled_max_ee_deviation_m\": " << json_number(p.osftde_scheduled.max_ee_deviation_m)
+        << ", \"osftde_scheduled_max_orientation_error_deg\": "
+        << json_number(p.osftde_scheduled.max_orientation_error_deg)
+        << ", \"osftde_scheduled_max_tde_energy_norm\": " << json_number(p.osftde_scheduled.max_tde_energy_norm)
+        << ", \"osftde_scheduled_faulted\": " << (p.osftde_scheduled.faulted ? "true" : "false");
+    f << "}"
       << (i + 1 < sweep.size() ? "," : "") << "\n";
   }
   f << "]}\n";

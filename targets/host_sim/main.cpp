@@ -25,6 +25,7 @@
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp"
 
 namespace {
 void describe(const osftde::NominalInertiaTable<3>& t) {
@@ -74,8 +75,11 @@ bool run_osftde_paper(const std::string& out_dir, osftde::sim::PaperScenarioOpti
     ok = write_case_csv((fs::path(out_dir) / "paper_table1" / name).string(), r) && ok;
   }
   if (sweep) {
+    // Beside the constant A_bar, OSFTDE with the configuration-scheduled one
+    // (beyond the paper; cmake/paper_nominal_inertia.cmake's table).
     const auto s = run_amplitude_sweep(o, nominal, PaperModelError::params_5pct,
-                                       {-60, -50, -40, -30, -20, -10, -5, 5, 10, 12.5, 15, 17.5, 20});
+                                       {-60, -50, -40, -30, -20, -10, -5, 5, 10, 12.5, 15, 17.5, 20},
+                                       &generated::paper_arm_alternating_5pct_schedule);
     print_amplitude_sweep(stdout, s, PaperModelError::params_5pct);
     ok = write_amplitude_sweep_json((fs::path(out_dir) / "paper_amplitude_sweep.json").string(), s,
                                     PaperModelError::params_5pct) && ok;

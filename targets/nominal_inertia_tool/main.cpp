@@ -10,6 +10,19 @@
 //   nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct|panda|panda_alternating_10pct
 //       (--center DEG,...|--center-rad RAD,...) (--half-width DEG|--half-width-rad RAD) --points P
 //       [--norm energy|norm2] [--norm2-box on|off] --name IDENT --out FILE.hpp
+//
+// With --schedule-joints it writes a configuration-scheduled A_bar instead
+// (NominalInertiaSchedule, osftde/nominal_inertia_table.hpp): cells over the
+// scheduled joints (--schedule-lower-deg, --schedule-width-deg,
+// --schedule-cells per joint, --hysteresis-deg), each cell's A_bar_c =
+// s_c A(q_c) at its centre (the other joints at --center), s_c chosen by the
+// criterion over the cell widened by the hysteresis on each side (--points
+// per scheduled joint; the other joints over --center +/- --half-width, one
+// point when the half-width is 0), and refuses to write the table if any
+// cell is not admissible (exit 1, naming the cells): its worst case not below
+// --schedule-max-norm (default 1, the condition itself; in the energy norm a
+// small enough s always meets 1, so the table's cmake asks for a margin).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +33,7 @@
 #include <vector>
 
 #include "osftde/controller_common.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/panda_model_error.hpp"
@@ -46,6 +60,14 @@ struct Options {
   double half_width_deg = -1.0;  // the same in degrees, as given (or converted once)
   int points = 0;
   bool norm2_box = true;       // search the largest box where ||.||_2 < 1 (3^7 SVDs per probe on the Panda)
+  // The schedule (empty: one constant A_bar).
+  std::vector<double> schedule_joints, schedule_lower, schedule_width, schedule_cells;  // lower, width [rad]
+  double hysteresis = 0.0;  // [rad]
+  // A cell is admissible when its worst case stays below this bound (1: the
+  // stability condition itself). In the energy norm some scale always
+  // satisfies the condition (s -> 0 gives a norm just under 1, an estimate
+  // that contracts too slowly to track), so a table asks for a margin.
+  double schedule_max_norm = 1.0;
 };
 
 bool parse_list(const std::string& v, double unit, std::vector<double>& out) {
@@ -92,9 +114,123 @@ std::string degrees(const Vec<double, N>& q) {
   return s.str();
 }
 
+template <typename T>
+std::string list_literal(const std::vector<T>& v, int precision = 17) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << "{";
+  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+  s << "}";
+  return s.str();
+}
+
+// The configuration-scheduled A_bar: every cell chosen and checked, the table
+// written only if every cell is admissible.
+template <typename Model>
+int run_schedule(const Model& model, const Options& o) {
+  constexpr int N = Model::dof;
+  const int dims = static_cast<int>(o.schedule_joints.size());
+  if (dims < 1 || dims > kMaxScheduledJoints || static_cast<int>(o.schedule_lower.size()) != dims ||
+      static_cast<int>(o.schedule_width.size()) != dims || static_cast<int>(o.schedule_cells.size()) != dims)
+    return usage("--schedule-joints, -lower-deg, -width-deg and -cells need one entry per scheduled joint (1..3)");
+  if (static_cast<int>(o.center.size()) != N)
+    return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
+  NominalInertiaSchedule<N> s{};
+  s.dims = dims;
+  s.hysteresis = o.hysteresis;
+  s.cell_count = 1;
+  for (int d = 0; d < dims; ++d) {
+    s.joint[d] = static_cast<int>(o.schedule_joints[d]);
+    s.lower[d] = o.schedule_lower[d];
+    s.cell_width[d] = o.schedule_width[d];
+    s.cells[d] = static_cast<int>(o.schedule_cells[d]);
+    if (s.joint[d] < 0 || s.joint[d] >= N || s.cells[d] < 1 || !(s.cell_width[d] > 2.0 * s.hysteresis))
+      return usage("a scheduled joint out of range, fewer than one cell, or a cell not wider than twice the hysteresis");
+    s.cell_count *= s.cells[d];
+  }
+  Vec<double, N> center;
+  for (int i = 0; i < N; ++i) center(i) = o.center[i];
+  const TdeNorm norm = o.norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
+  auto inertia_at = [&](const Vec<double, N>& q) {
+    typename model_traits<Model>::Kinematics kin;
+    forward_kinematics(model, q, kin);
+    return mass_matrix(model, kin);
+  };
+
+  std::vector<double> scale, worst, a_bar, a_bar_inverse;
+  std::vector<int> refused;
+  double worst_all = 0.0;
+  std::printf("scheduled nominal inertia '%s' for model %s: %d cells over joints", o.name.c_str(),
+              o.model_name.c_str(), s.cell_count);
+  for (int d = 0; d < dims; ++d)
+    std::printf(" %d [%.1f, %.1f] deg (%d x %.1f deg)", s.joint[d] + 1, s.lower[d] / kDeg,
+                (s.lower[d] + s.cells[d] * s.cell_width[d]) / kDeg, s.cells[d], s.cell_width[d] / kDeg);
+  std::printf(", hysteresis %.2f deg, criterion %s over each cell widened by it\n", s.hysteresis / kDeg,
+              o.norm_name.c_str());
+  for (int c = 0; c < s.cell_count; ++c) {
+    const Vec<double, N> qc = schedule_cell_centre<N>(s, c, center);
+    PostureGrid<double, N> grid{center - Vec<double, N>::Constant(o.half_width),
+                                center + Vec<double, N>::Constant(o.half_width), o.points};
+    if (o.half_width == 0.0) grid.joint_points.fill(1);
+    for (int d = 0; d < dims; ++d) {
+      const int j = s.joint[d];
+      grid.lower(j) = qc(j) - 0.5 * s.cell_width[d] - s.hysteresis;
+      grid.upper(j) = qc(j) + 0.5 * s.cell_width[d] + s.hysteresis;
+      grid.joint_points[j] = o.points;
+    }
+    const Mat<double, N, N> shape = inertia_at(qc);
+    const NominalInertiaReport<double, N> r = choose_nominal_inertia<double, N>(inertia_at, grid, shape, norm);
+    const double w = worst_tde_norm<double, N>(inertia_at, grid, shape, r.scale, TdeNorm::energy);
+    const bool admissible = r.admissible && r.worst_norm < o.schedule_max_norm;
+    std::printf("  cell %3d at %s deg: s = %.4f, worst %s norm %.4f (energy %.4f)%s\n", c, degrees<N>(qc).c_str(),
+                r.scale, o.norm_name.c_str(), r.worst_norm, w, admissible ? "" : "  NOT admissible");
+    if (!admissible) refused.push_back(c);
+    worst_all = std::max(worst_all, w);
+    scale.push_back(r.scale);
+    worst.push_back(w);
+    for (int i = 0; i < N; ++i)
+      for (int k = 0; k < N; ++k) {
+        a_bar.push_back(r.nominal_inertia(i, k));
+        a_bar_inverse.push_back(r.nominal_inertia_inverse(i, k));
+      }
+  }
+  if (!refused.empty()) {
+    std::fprintf(stderr,
+                 "nominal_inertia_tool: %zu of %d cells violate the %s condition (worst case not below %.3g; first: "
+                 "cell %d); refusing to emit %s\n",
+                 refused.size(), s.cell_count, o.norm_name.c_str(), o.schedule_max_norm, refused.front(),
+                 o.out_path.c_str());
+    return 1;
+  }
+  const std::size_t rom = (2 + 2 * N * N) * sizeof(double) * static_cast<std::size_t>(s.cell_count);
+  std::printf("  every cell admissible, worst %.4f; table %zu bytes of constexpr data\n", worst_all, rom);
+
+  std::ofstream f(o.out_path);
+  f.precision(17);
+  const std::string& n = o.name;
+  std::vector<int> joints(s.joint, s.joint + dims), cells(s.cells, s.cells + dims);
+  std::vector<double> lower(s.lower, s.lower + dims), width(s.cell_width, s.cell_width + dims);
+  f << "// Generated by targets/nominal_inertia_tool (a configuration-scheduled A_bar); do not edit.\n"
+    << "#pragma once\n#include \"osftde/nominal_inertia_table.hpp\"\n"
+    << "namespace osftde::generated {\n"
+    << "inline constexpr double " << n << "_scale[" << s.cell_count << "] = " << list_literal(scale) << ";\n"
+    << "inline constexpr double " << n << "_worst_energy_norm[" << s.cell_count << "] = " << list_literal(worst) << ";\n"
+    << "inline constexpr double " << n << "_nominal_inertia[" << a_bar.size() << "] = " << list_literal(a_bar) << ";\n"
+    << "inline constexpr double " << n << "_nominal_inertia_inverse[" << a_bar_inverse.size()
+    << "] = " << list_literal(a_bar_inverse) << ";\n"
+    << "inline constexpr NominalInertiaSchedule<" << N << "> " << n << " = {\n"
+    << "    \"" << o.model_name << "\", \"" << o.norm_name << "\", " << dims << ", " << list_literal(joints) << ", "
+    << list_literal(lower) << ", " << list_literal(width) << ", " << list_literal(cells) << ",\n"
+    << "    " << s.hysteresis << ", " << s.cell_count << ", " << worst_all << ", " << n << "_scale, " << n
+    << "_worst_energy_norm, " << n << "_nominal_inertia, " << n << "_nominal_inertia_inverse};\n"
+    << "}  // namespace osftde::generated\n";
+  return f ? 0 : 1;
+}
+
 // The search, the report and the header for a model of N joints.
 template <typename Model>
 int run(const Model& model, const Options& o) {
+  if (!o.schedule_joints.empty()) return run_schedule(model, o);
   constexpr int N = Model::dof;
   if (static_cast<int>(o.center.size()) != N)
     return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
@@ -184,6 +320,19 @@ int main(int argc, char** argv) {
     else if (a == "--norm2-box") {
       if (v != "on" && v != "off") return usage("--norm2-box is on or off");
       o.norm2_box = v == "on";
+    } else if (a == "--schedule-joints" || a == "--schedule-cells") {
+      // 1-based joint numbers on the command line, as in the README
+      if (!parse_list(v, 1.0, a == "--schedule-joints" ? o.schedule_joints : o.schedule_cells))
+        return usage((a + " needs comma-separated numbers").c_str());
+      if (a == "--schedule-joints")
+        for (double& j : o.schedule_joints) j -= 1.0;
+    } else if (a == "--schedule-lower-deg" || a == "--schedule-width-deg") {
+      if (!parse_list(v, kDeg, a == "--schedule-lower-deg" ? o.schedule_lower : o.schedule_width))
+        return usage((a + " needs comma-separated numbers").c_str());
+    } else if (a == "--schedule-max-norm") {
+      o.schedule_max_norm = std::atof(v.c_str());
+    } else if (a == "--hysteresis-deg") {
+      o.hysteresis = std::atof(v.c_str()) * kDeg;
     } else if (a == "--center" || a == "--center-rad") {
       if (!parse_list(v, a == "--center" ? kDeg : 1.0, o.center))
         return usage((a + " needs comma-separated numbers").c_str());

@@ -83,6 +83,29 @@
 // sat(s_i / phi) - delta_i for an estimation error delta_i in x-ddot_i: the
 // error of (21) is driven back instead of being integrated by the PD alone.
 //
+// The configuration-scheduled A_bar (schedule; nullptr = the paper's constant
+// A_bar). A table of A_bar_c and A_bar_c^-1 over cells of the joints that
+// change A(q) the most (osftde/nominal_inertia_table.hpp), each inverted and
+// checked by the stability condition over its cell offline; the step selects
+// the cell of q(t) (with hysteresis: a cell is left only once q is
+// `hysteresis` beyond its edge, so a posture on a boundary does not chatter)
+// and copies the pair from the table, no inversion online. The history at a
+// switch: the delayed term of (15) is the estimate of the nonlinearities
+// H(t-L) = Gamma(t-L) - A_bar q-ddot(t-L) of (2), which depends on A_bar;
+// estimated with the old A_bar_c and used with the new A_bar_c', the step
+// would torque A_bar_c' q-ddot* + Gamma(t-L) - A_bar_c q-ddot(t-L), a jump of
+// (A_bar_c' - A_bar_c) q-ddot(t-L). At a switch each task's estimate is
+// therefore recomputed with the new pair from the stored Gamma(t-L) and
+// q-ddot(t-L), exactly the estimate's definition for A_bar_c':
+//   H_i(t-L) = (J_i|prev(i)^{A_bar'+})^T H = Lambda_bar'_i J_i|prev(i) (A_bar'^-1 Gamma(t-L) - q-ddot(t-L)),
+// projected with this step's J_i|prev(i) (the old step's projections belong to
+// the old A_bar). With tasks that span the joint space the torque is then
+// Gamma(t-L) + A_bar_c' (q-ddot*(t) - q-ddot(t-L)), as at any step, so the
+// switch adds no jump beyond (A_bar_c' - A_bar_c) times the one-period
+// acceleration error (test: unit_tests ScheduledNominalInertia). The posture
+// behaviour's joint-space estimate takes the new A_bar as it is. Q's states
+// restart at the recomputed estimate.
+//
 // Bias acceleration (18): x-ddot_i - x-ddot_i|prev(i), what task i receives from
 // the higher-priority tasks plus its velocity product. With (16) the joint
 // acceleration commanded by the tasks above is q-ddot_prev(i) = sum_{j<i}
@@ -102,6 +125,7 @@
 #include <type_traits>
 
 #include "osftde/controller_common.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/task_stack.hpp"
 
 namespace osftde {
@@ -135,6 +159,14 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
       Scalar boundary_layer = Scalar(1e-3);    // phi [task unit/s], > 0
       bool enabled() const { return ideal_velocity_gain > Scalar(0) || switching_gain > Scalar(0); }
     } correction{};
+    // The configuration-scheduled A_bar (constexpr table in ROM, generated
+    // offline); nullptr = the constant nominal_inertia_inverse above (the paper).
+    // With a schedule nominal_inertia_inverse is not read.
+    const NominalInertiaSchedule<N>* schedule = nullptr;
+    // At a cell switch, recompute the delayed estimate with the new A_bar (the
+    // head of this file). false keeps the old A_bar's estimate, the
+    // inconsistency it removes: for comparison in the tests only.
+    bool schedule_recompute_estimate = true;
   };
 
   // A_bar itself (for the posture behaviour) is recovered from A_bar^-1 here,
@@ -144,17 +176,26 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   explicit OsftdeController(const Config& config)
       : Base(config.torque_limit),
         config_(config),
-        nominal_inertia_valid_(valid_nominal_inertia_inverse(config.nominal_inertia_inverse, nominal_inertia_)),
+        nominal_inertia_inverse_(config.nominal_inertia_inverse),
+        nominal_inertia_valid_(config.schedule ? valid_schedule(*config.schedule)
+                                               : valid_nominal_inertia_inverse(config.nominal_inertia_inverse,
+                                                                               nominal_inertia_)),
         estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)) {
     prepare_task_context(config_.kinematics, stack_.context);
   }
 
   bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
+  // The A_bar^-1 and A_bar of the last step (the schedule's cell, or the constant pair).
+  const Mat<Scalar, N, N>& nominal_inertia_inverse() const { return nominal_inertia_inverse_; }
+  const Mat<Scalar, N, N>& nominal_inertia() const { return nominal_inertia_; }
+  int schedule_cell() const { return cell_; }            // -1: no schedule, or none selected yet
+  long schedule_switches() const { return switches_; }  // cell changes with history (recomputed estimates)
 
   void reset() {
     Base::reset();
     have_history_ = false;
     have_estimate_ = false;
+    cell_ = -1;
   }
   const Config& config() const { return config_; }
   const Stack& stack() const { return stack_; }
@@ -187,6 +228,48 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     return true;
   }
 
+  // Every cell of a schedule: a well-formed grid, each A_bar_c^-1 an inertia
+  // (as above) and A_bar_c finite. Outside the control path (construction).
+  bool valid_schedule(const NominalInertiaSchedule<N>& s) {
+    if (s.dims < 1 || s.dims > kMaxScheduledJoints || !(s.hysteresis >= 0.0) || !s.scale || !s.nominal_inertia ||
+        !s.nominal_inertia_inverse)
+      return false;
+    long count = 1;
+    for (int d = 0; d < s.dims; ++d) {
+      if (s.joint[d] < 0 || s.joint[d] >= N || s.cells[d] < 1 || !(s.cell_width[d] > 2.0 * s.hysteresis) ||
+          !std::isfinite(s.lower[d]) || !std::isfinite(s.cell_width[d]))
+        return false;
+      count *= s.cells[d];
+    }
+    if (count != s.cell_count) return false;
+    for (int c = 0; c < s.cell_count; ++c) {
+      Mat<Scalar, N, N> a_bar;
+      const Mat<Scalar, N, N> a_bar_inverse = schedule_matrix<Scalar, N>(s.nominal_inertia_inverse, c);
+      if (!valid_nominal_inertia_inverse(a_bar_inverse, a_bar) || !all_finite(schedule_matrix<Scalar, N>(s.nominal_inertia, c)))
+        return false;
+    }
+    load_cell(s, 0);
+    return true;
+  }
+  void load_cell(const NominalInertiaSchedule<N>& s, int cell) {
+    nominal_inertia_inverse_ = schedule_matrix<Scalar, N>(s.nominal_inertia_inverse, cell);
+    nominal_inertia_ = schedule_matrix<Scalar, N>(s.nominal_inertia, cell);
+  }
+  // The schedule's cell of q (hysteresis: the current cell is kept while q is
+  // within it widened by s.hysteresis); loads the cell's pair on a change.
+  // True when the cell changed with history (the estimate to recompute).
+  [[gnu::noinline]] bool select_cell(const Vec<Scalar, N>& q) {
+    const NominalInertiaSchedule<N>& s = *config_.schedule;
+    if (cell_ >= 0 && schedule_cell_holds<Scalar, N>(s, cell_, q)) return false;
+    const int cell = osftde::schedule_cell<Scalar, N>(s, q);
+    if (cell == cell_) return false;
+    const bool had_cell = cell_ >= 0;
+    load_cell(s, cell);
+    cell_ = cell;
+    if (had_cell && have_history_) ++switches_;
+    return had_cell;
+  }
+
   // a = exp(-2 pi f_c L) of the estimate's filter Q; 0 when the filter is off
   // (or its cutoff is not a positive finite number). Outside the control path.
   static Scalar estimate_filter_pole(Scalar cutoff, Scalar period) {
@@ -204,6 +287,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   [[gnu::noinline]] void level_options(const Level& level, const References& refs, const Vec<Scalar, N>& qd,
                                        Scalar inv_period, Scalar filter_gain, bool filtering, bool correcting,
                                        const Vec<Scalar, N>& joint_acceleration_delayed,
+                                       const Vec<Scalar, N>* switch_acceleration,
                                        Vec<Scalar, Stack::template Task<I>::dim>& force, Vec<Scalar, N>& tau,
                                        Vec<Scalar, N>& higher_priority_acceleration) {
     using Task = typename Stack::template Task<I>;
@@ -231,7 +315,16 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
       force_change.noalias() = level.task_inertia * correction;
       higher_priority_acceleration.noalias() += level.dynamically_consistent_inverse * correction;
     }
-    if (filtering && have_history_) {
+    if (switch_acceleration) {
+      // A schedule switch: the delayed estimate (15), made with the old A_bar,
+      // recomputed with the new one from Gamma(t-L) and q-ddot(t-L): the
+      // change from the one the step added to the recomputed one.
+      const Vec<Scalar, M> projected_acceleration = mem.task_consistent_jacobian * joint_acceleration_delayed;
+      const Vec<Scalar, M> old_estimate = mem.force - mem.task_inertia * projected_acceleration;
+      const Vec<Scalar, M> recomputed = level.task_inertia * (level.task_consistent_jacobian * *switch_acceleration);
+      mem.estimate = recomputed;  // Q restarts at the recomputed estimate
+      force_change += recomputed - old_estimate;
+    } else if (filtering && have_history_) {
       // Q on the estimate (15): the change from the raw estimate to the filtered one.
       const Vec<Scalar, M> projected_acceleration = mem.task_consistent_jacobian * joint_acceleration_delayed;
       const Vec<Scalar, M> raw = mem.force - mem.task_inertia * projected_acceleration;
@@ -256,6 +349,8 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
 
   using Base::guard_;
   Config config_;
+  // A_bar^-1 in use: the constant one of the Config, or the schedule's cell's.
+  Mat<Scalar, N, N> nominal_inertia_inverse_;
   Stack stack_{};
   std::tuple<DelayedTask<Tasks::dim>...> memory_{};
   // A_bar; declared before nominal_inertia_valid_, whose initialiser fills it.
@@ -268,6 +363,8 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   Scalar estimate_filter_pole_;                                         // a of Q; 0 = no filter
   Vec<Scalar, N> joint_estimate_ = Vec<Scalar, N>::Zero();              // Q's state of the posture's H estimate
   bool have_estimate_ = false;                                          // Q's states hold the last step's estimate
+  int cell_ = -1;                                                       // the schedule's cell in use
+  long switches_ = 0;
 };
 
 // Defined out of the class (not inline), so that the configurations compiled
@@ -284,9 +381,11 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     have_history_ = false;
     return out;
   }
+  // The schedule's cell (beyond the paper; out of line): A_bar and A_bar^-1 of q(t).
+  const bool switched = config_.schedule ? select_cell(m.q) : false;
   update_task_context(config_.kinematics, m.q, m.qd, /*with_jdot_qdot=*/false, stack_.context);
   stack_.load_jacobians();
-  stack_.hierarchy.update(config_.nominal_inertia_inverse);
+  stack_.hierarchy.update(nominal_inertia_inverse_);
 
   // The interval since the last sample: k L. An interval the estimate cannot
   // bridge (or a malformed one) drops the history: this step starts afresh.
@@ -303,7 +402,15 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     // The torque applied differs from the one computed: the delayed forces
     // are those of the torque applied (see the head of this file).
     if (torque_differs)
-      joint_acceleration_delayed.noalias() -= config_.nominal_inertia_inverse * (since.applied_torque - torque_computed_);
+      joint_acceleration_delayed.noalias() -= nominal_inertia_inverse_ * (since.applied_torque - torque_computed_);
+  }
+  // At a schedule switch: A_bar'^-1 Gamma(t-L) - q-ddot(t-L), from which every
+  // level's estimate is recomputed with the new A_bar (head of this file).
+  const bool recompute = switched && have_history_ && config_.schedule_recompute_estimate;
+  Vec<Scalar, N> switch_acceleration;
+  if (recompute) {
+    switch_acceleration.noalias() = nominal_inertia_inverse_ * torque_computed_;
+    switch_acceleration -= joint_acceleration_delayed;
   }
 
   // Q over the interval: y += (1 - a^k) (u - y); only when the filter is on
@@ -343,9 +450,9 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     // The options, as changes to this level's force and acceleration (the
     // paper's step above stays as it is, so with the options off it is the
     // same arithmetic, bit for bit; out of line, so that it stays the same code).
-    if (filtering || correcting)
+    if (filtering || correcting || recompute)
       this->template level_options<I>(level, refs, m.qd, inv_period, filter_gain, filtering, correcting, joint_acceleration_delayed,
-                       force, tau, higher_priority_acceleration);
+                       recompute ? &switch_acceleration : nullptr, force, tau, higher_priority_acceleration);
 
     mem.force = force;
     mem.task_inertia = level.task_inertia;
@@ -369,7 +476,8 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
       // Q on H(t-L) = Gamma_applied(t-L) - A_bar q-ddot(t-L): the change from the raw estimate to the filtered one.
       Vec<Scalar, N> raw = torque_computed_;
       raw.noalias() -= nominal_inertia_ * joint_acceleration_delayed;
-      const Vec<Scalar, N> filtered = have_estimate_ ? Vec<Scalar, N>(joint_estimate_ + filter_gain * (raw - joint_estimate_)) : raw;
+      const Vec<Scalar, N> filtered =
+          have_estimate_ && !recompute ? Vec<Scalar, N>(joint_estimate_ + filter_gain * (raw - joint_estimate_)) : raw;
       joint_estimate_ = filtered;
       tau += stack_.hierarchy.residual_null_space_projector_transpose_times(Vec<Scalar, N>(filtered - raw));
     }

@@ -57,24 +57,29 @@ Scalar tde_stability_norm(const Mat<Scalar, N, N>& inertia, const Mat<Scalar, N,
 }
 
 // A regular grid over a box of joint space: `points` samples per joint
-// between lower and upper (inclusive).
+// between lower and upper (inclusive); joint_points[i] > 0 overrides the count
+// of joint i (1: the middle of its range only, e.g. a joint A(q) does not
+// depend on).
 template <typename Scalar, int N>
 struct PostureGrid {
   Vec<Scalar, N> lower;
   Vec<Scalar, N> upper;
   int points = 5;
+  std::array<int, N> joint_points{};  // 0: `points`
 
+  int points_of(int i) const { return joint_points[i] > 0 ? joint_points[i] : points; }
   long size() const {
     long n = 1;
-    for (int i = 0; i < N; ++i) n *= points;
+    for (int i = 0; i < N; ++i) n *= points_of(i);
     return n;
   }
   Vec<Scalar, N> at(long index) const {
     Vec<Scalar, N> q;
     for (int i = 0; i < N; ++i) {
-      const long k = index % points;
-      index /= points;
-      const Scalar t = points > 1 ? Scalar(k) / Scalar(points - 1) : Scalar(0.5);
+      const int p = points_of(i);
+      const long k = index % p;
+      index /= p;
+      const Scalar t = p > 1 ? Scalar(k) / Scalar(p - 1) : Scalar(0.5);
       q(i) = lower(i) + t * (upper(i) - lower(i));
     }
     return q;

@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "osftde/controllers/osftde.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/hal/schedule.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/sim/in_process_run.hpp"
@@ -74,6 +75,9 @@ struct OrientationSwing {
 // Nominal inertia the OSFTDE rows use, as emitted by the offline tool.
 struct NominalInertia {
   Mat<double, 3, 3> inverse;  // A_bar^-1
+  // Beyond the paper: a configuration-scheduled A_bar (then `inverse` is not
+  // used); nullptr = the constant A_bar (Table I).
+  const NominalInertiaSchedule<3>* schedule = nullptr;
 };
 
 // Models of each case: the true plant, and what the controller believes.
@@ -129,7 +133,10 @@ struct PaperProbe {
   static constexpr double kRadToDeg = 180.0 / kPi;
 
   PaperProbe(const PaperScenarioOptions& opts, const PaperCaseModels& m, const NominalInertia& nominal)
-      : o(opts), models(m), nominal_inertia(nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity())) {
+      : o(opts),
+        models(m),
+        nominal_inertia(nominal.inverse.llt().solve(Mat<double, 3, 3>::Identity())),
+        schedule(nominal.schedule) {
     forward_kinematics(models.plant, o.initial_posture, kin);
     pose0 = end_effector_pose(kin);
     swing = {pose0(2), o.swing_amplitude_deg / kRadToDeg, 2.0 * kPi / o.swing_period};
@@ -156,6 +163,7 @@ struct PaperProbe {
     c.ee_deviation = (c.pose.head<2>() - pose0.head<2>()).norm();
     c.phi_d = phi_d;
     c.orientation_error_deg = wrap_angle(phi_d - c.pose(2)) * kRadToDeg;
+    if (schedule) follow_schedule(q);
     if (t >= o.settle_time - 0.5 * o.period) {
       const Mat<double, 3, 3> a_true = mass_matrix(models.plant, kin);
       m.max_tde_energy_norm = std::max(m.max_tde_energy_norm, tde_energy_norm<double, 3>(a_true, nominal_inertia));
@@ -167,9 +175,19 @@ struct PaperProbe {
     return c;
   }
 
+  // The A_bar the scheduled controller selected at q (the same rule: the
+  // current cell kept within its hysteresis, else the cell of q).
+  void follow_schedule(const Vec<double, 3>& q) {
+    if (cell >= 0 && schedule_cell_holds<double, 3>(*schedule, cell, q)) return;
+    cell = schedule_cell<double, 3>(*schedule, q);
+    nominal_inertia = schedule_matrix<double, 3>(schedule->nominal_inertia, cell);
+  }
+
   const PaperScenarioOptions& o;
   const PaperCaseModels& models;
   Mat<double, 3, 3> nominal_inertia;
+  const NominalInertiaSchedule<3>* schedule = nullptr;
+  int cell = -1;
   PlanarKinematics<double, 3> kin;
   Vec<double, 3> pose0;
   OrientationSwing swing;

@@ -33,9 +33,15 @@ bool write_case_csv(const std::string& path, const PaperCaseResult& r);
 struct SweepPoint {
   double amplitude_deg;
   PaperCaseResult osf, osftde;
+  // With a schedule: OSFTDE with the configuration-scheduled A_bar (beyond the paper).
+  bool scheduled = false;
+  PaperCaseResult osftde_scheduled{};
 };
+// OSF and OSFTDE (constant A_bar) at each amplitude; with `schedule` also
+// OSFTDE with that scheduled A_bar (for the model of error e).
 std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& o, const PaperNominalInertias& nominal,
-                                            PaperModelError e, const std::vector<double>& amplitudes_deg);
+                                            PaperModelError e, const std::vector<double>& amplitudes_deg,
+                                            const NominalInertiaSchedule<3>* schedule = nullptr);
 void print_amplitude_sweep(std::FILE* out, const std::vector<SweepPoint>& sweep, PaperModelError e);
 bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e);
 
