@@ -11,3 +11,16 @@
 set(OSFTDE_PANDA_NOMINAL_ARGS
     --center-rad 0.0,-0.7853981633974483,0.0,-2.356194490192345,0.0,1.5707963267948966,0.7853981633974483
     --half-width-rad 0.3 --points 3 --norm energy --norm2-box off)
+
+# Beyond the paper: the Panda's configuration-scheduled A_bar (README, "A
+# scheduled A_bar"), exact model: cells over joints 2 and 4 (shoulder and
+# elbow pitch, which move A(q) the most), 3 x 3 cells of 20 deg around q_ready
+# (q2 in [-75, -15] deg, q4 in [-165, -105] deg), 1 deg of hysteresis; each
+# cell's scale by the energy norm over the cell widened by it (3 points per
+# scheduled joint) and the other joints +/- 0.3 rad around q_ready (2 points
+# each: 288 postures per cell), every cell below 0.9 or no table.
+set(OSFTDE_PANDA_NOMINAL_SCHEDULE_ARGS
+    --center-rad 0.0,-0.7853981633974483,0.0,-2.356194490192345,0.0,1.5707963267948966,0.7853981633974483
+    --half-width-rad 0.3 --points 3 --other-points 2 --norm energy
+    --schedule-joints 2,4 --schedule-lower-deg -75,-165 --schedule-width-deg 20,20 --schedule-cells 3,3
+    --hysteresis-deg 1 --schedule-max-norm 0.9)

@@ -88,8 +88,17 @@ set_source_files_properties(unit/test_urdf.cpp PROPERTIES
 osftde_add_test_suite(sim_tests LABEL sim
   SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp
           sim/test_paper_scenario.cpp sim/test_timing_contract.cpp sim/test_joint_limits.cpp
-          sim/test_sensing.cpp
+          sim/test_sensing.cpp sim/test_scheduled_nominal_inertia.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
+
+# The scheduled A_bar: the tool refuses a table with a cell that violates the
+# condition (one cell over the whole table's range: energy norm 0.93, above
+# the bound 0.5), exit 1 and no header.
+add_test(NAME nominal_inertia_tool.schedule_refuses_an_inadmissible_cell
+         COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:nominal_inertia_tool>
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused_schedule.hpp
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/unit/nominal_inertia_tool_refuses.cmake)
+set_tests_properties(nominal_inertia_tool.schedule_refuses_an_inadmissible_cell PROPERTIES LABELS unit)
 
 # urdf_tool on a bad URDF: non-zero exit, the error on stderr.
 add_test(NAME urdf_tool.import_malformed_fails

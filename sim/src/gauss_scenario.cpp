@@ -67,8 +67,13 @@ void quintic_ramp(double s, double& r, double& r_integral, double& r_dot) {
 // measured joint state): one copy of the path and of Table I's metrics.
 struct FigureEightProbe {
   FigureEightProbe(const FigureEight& e, const GaussCaseModels& m, const GaussScenarioOptions& opts, double score,
-                   const Mat<double, 7, 7>* nominal)
-      : eight(e), models(m), o(opts), score_from(score), nominal_inertia(nominal) {}
+                   const GaussNominalInertia* nominal)
+      : eight(e),
+        models(m),
+        o(opts),
+        score_from(score),
+        nominal_inertia(nominal ? &nominal->nominal_inertia : nullptr),
+        schedule(nominal ? nominal->schedule : nullptr) {}
 
   const Refs& references(double t) {
     auto& r = std::get<0>(refs);
@@ -87,11 +92,19 @@ struct FigureEightProbe {
     forward_kinematics(models.plant, q, kin);
     const Vec<double, 3> x = kin.tool_position;
     const double err = (x - xd).norm();
+    // The scheduled controller's A_bar at q (its rule: the cell kept within the hysteresis).
+    if (schedule && (cell < 0 || !schedule_cell_holds<double, 7>(*schedule, cell, q))) {
+      cell = schedule_cell<double, 7>(*schedule, q);
+      scheduled_a_bar = schedule_matrix<double, 7>(schedule->nominal_inertia, cell);
+    }
     if (t >= score_from - 0.5 * o.period) {
       sum_squared += err * err;
       ++scored;
       res.max_error_m = std::max(res.max_error_m, std::isfinite(err) ? err : INFINITY);
-      if (nominal_inertia) {
+      if (schedule) {
+        res.max_tde_energy_norm =
+            std::max(res.max_tde_energy_norm, tde_energy_norm<double, 7>(mass_matrix(models.plant, kin), scheduled_a_bar));
+      } else if (nominal_inertia) {
         res.max_tde_energy_norm =
             std::max(res.max_tde_energy_norm, tde_energy_norm<double, 7>(mass_matrix(models.plant, kin), *nominal_inertia));
       }
@@ -120,6 +133,9 @@ struct FigureEightProbe {
   const GaussScenarioOptions& o;
   double score_from;
   const Mat<double, 7, 7>* nominal_inertia;
+  const NominalInertiaSchedule<7>* schedule;
+  int cell = -1;
+  Mat<double, 7, 7> scheduled_a_bar = Mat<double, 7, 7>::Zero();
   Refs refs;
   SpatialKinematics<double, 7> kin;
   double sum_squared = 0.0;
@@ -159,6 +175,7 @@ Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o,
   std::get<0>(c.gains) = task_gains(o);
   c.torque_limit = o.torque_limit;
   c.posture = posture(o);
+  c.schedule = nominal.schedule;
   return Osftde(c);
 }
 
@@ -177,12 +194,12 @@ hal::SafetyEnvelope<double, 7> envelope(const GaussScenarioOptions& o) {
 template <typename Controller>
 void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
                       const FigureEight& eight, double end_time, double score_from,
-                      const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
+                      const GaussNominalInertia* nominal, bool keep_rows, GaussCaseResult& res) {
   SpatialPlant<double, 7> plant = make_plant(models, o);
 
   const long steps = static_cast<long>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  FigureEightProbe probe(eight, models, o, score_from, nominal_inertia);
+  FigureEightProbe probe(eight, models, o, score_from, nominal);
   auto references_at = [&](hal::TimeNs stamp) -> const Refs& { return probe.references(static_cast<double>(stamp) * 1e-9); };
   auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) {
     probe.record(plant.time(), plant.q(), plant.qd(), tau, task.last_status(), keep_rows, res);
@@ -209,7 +226,7 @@ FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cyc
   const double score_from = o.settle_time + o.ramp_time;
   if (!(end_time > 0.0)) end_time = score_from + o.scored_cycles * cycle_time;
   Osftde controller = make_osftde(models, o, nominal);
-  FigureEightProbe probe(eight, models, o, score_from, &nominal.nominal_inertia);
+  FigureEightProbe probe(eight, models, o, score_from, &nominal);
 
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
@@ -298,7 +315,7 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   const double end_time = score_from + o.scored_cycles * cycle_time;
   if (which == GaussScenarioController::osftde) {
     Osftde controller = make_osftde(models, o, nominal);
-    run_through_loop(controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows, res);
+    run_through_loop(controller, models, o, eight, end_time, score_from, &nominal, keep_rows, res);
   } else {
     Gauss::Config c;
     c.model = models.controller;

@@ -64,6 +64,7 @@ PaperOsftde::Config paper_osftde_config(const PaperCaseModels& models, const Nom
   c.correction.switching_gain = o.tde_switching_gain;
   c.correction.boundary_layer = o.tde_boundary_layer;
   c.schedule = nominal.schedule;
+  c.schedule_recompute_estimate = o.tde_schedule_recompute;
   return c;
 }
 

@@ -9,7 +9,10 @@
 // in-process bus over the plant), in simulated time unless --realtime paces
 // it on the wall clock (POSIX clock_nanosleep, SCHED_FIFO and mlockall when
 // permitted); --realtime skips the sweep and prints the loop's timing after
-// each case, and whenever the process receives SIGUSR1.
+// each case, and whenever the process receives SIGUSR1. Beyond the papers, the
+// sweep (--no-sweep leaves it out) has a configuration-scheduled A_bar column,
+// and OSFTDE flies larger figure eights with the constant and the scheduled
+// A_bar (results/gauss_larger_eights.json).
 //
 // --nominal-identity C replaces the tool's A_bar by C * I (kg m^2) in the
 // OSFTDE rows, to compare with the textbook diagonal choice.
@@ -17,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "osftde/hal/linux/realtime.hpp"
@@ -26,6 +30,7 @@
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp"
+#include "osftde_generated/nominal_inertia_panda_schedule.hpp"
 
 namespace {
 void describe(const osftde::NominalInertiaTable<3>& t) {
@@ -118,6 +123,46 @@ bool run_gauss_paper(const std::string& out_dir) {
   std::printf("\nwrote %s/gauss_table1.json, %s/gauss_table1/*.csv\n", out_dir.c_str(), out_dir.c_str());
   return ok;
 }
+
+// Beyond the paper: OSFTDE on larger figure eights (height and width x k, 4 s
+// per cycle, exact model), with the constant A_bar and with the
+// configuration-scheduled one (cmake/panda_nominal_inertia.cmake's table).
+bool run_gauss_larger_eights(const std::string& out_dir) {
+  using namespace osftde::sim;
+  namespace fs = std::filesystem;
+  const GaussNominalInertia constant = gauss_nominal_inertia(GaussModelError::none);
+  GaussNominalInertia scheduled = constant;
+  scheduled.schedule = &osftde::generated::panda_schedule;
+  std::printf("\nOSFTDE on larger figure eights (4 s per cycle, exact model): constant vs scheduled A_bar "
+              "(%d cells over joints 2 and 4)\n%6s %9s | %12s %12s %8s %6s | %12s %12s %8s %6s\n",
+              scheduled.schedule->cell_count, "scale", "size[m]", "const RMS[m]", "const max[m]", "energy", "stop",
+              "sched RMS[m]", "sched max[m]", "energy", "stop");
+  std::ofstream f(fs::path(out_dir) / "gauss_larger_eights.json");
+  f << "{\"cycle_s\": 4, \"model_error\": \"none\", \"rows\": [\n";
+  bool first = true;
+  for (double k : {1.0, 2.0, 3.0, 4.0}) {
+    GaussScenarioOptions o;
+    o.height *= k;
+    o.width *= k;
+    const GaussCaseResult c = run_gauss_case(GaussScenarioController::osftde, GaussModelError::none, 4.0, o, constant, false);
+    const GaussCaseResult s = run_gauss_case(GaussScenarioController::osftde, GaussModelError::none, 4.0, o, scheduled, false);
+    std::printf("%6.1f %9.2f | %12.3e %12.3e %8.3f %6s | %12.3e %12.3e %8.3f %6s\n", k, 2 * o.height, c.rms_error_m,
+                c.max_error_m, c.max_tde_energy_norm, c.safe_stop || c.faulted ? "yes" : "no", s.rms_error_m,
+                s.max_error_m, s.max_tde_energy_norm, s.safe_stop || s.faulted ? "yes" : "no");
+    f << (first ? "" : ",\n") << "  {\"scale\": " << k << ", \"height_m\": " << 2 * o.height
+      << ", \"width_m\": " << o.width;
+    for (const auto* r : {&c, &s})
+      f << ", \"" << (r == &c ? "constant" : "scheduled") << "\": {\"rms_error_m\": " << r->rms_error_m
+        << ", \"max_error_m\": " << r->max_error_m << ", \"max_tde_energy_norm\": " << r->max_tde_energy_norm
+        << ", \"safe_stop\": " << (r->safe_stop ? "true" : "false") << ", \"faulted\": "
+        << (r->faulted ? "true" : "false") << "}";
+    f << "}";
+    first = false;
+  }
+  f << "\n]}\n";
+  std::printf("wrote %s/gauss_larger_eights.json\n", out_dir.c_str());
+  return static_cast<bool>(f);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -158,5 +203,6 @@ int main(int argc, char** argv) {
   bool ok = true;
   if (paper) ok = run_osftde_paper(out_dir, o, sweep, identity_nominal);
   if (gauss) ok = run_gauss_paper(out_dir) && ok;
+  if (gauss && sweep) ok = run_gauss_larger_eights(out_dir) && ok;
   return ok ? 0 : 1;
 }

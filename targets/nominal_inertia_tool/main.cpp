@@ -18,7 +18,7 @@
 // s_c A(q_c) at its centre (the other joints at --center), s_c chosen by the
 // criterion over the cell widened by the hysteresis on each side (--points
 // per scheduled joint; the other joints over --center +/- --half-width, one
-// point when the half-width is 0), and refuses to write the table if any
+// point when the half-width is 0, --other-points per joint if given), and refuses to write the table if any
 // cell is not admissible (exit 1, naming the cells): its worst case not below
 // --schedule-max-norm (default 1, the condition itself; in the energy norm a
 // small enough s always meets 1, so the table's cmake asks for a margin).
@@ -68,6 +68,7 @@ struct Options {
   // satisfies the condition (s -> 0 gives a norm just under 1, an estimate
   // that contracts too slowly to track), so a table asks for a margin.
   double schedule_max_norm = 1.0;
+  int other_points = 0;  // grid points of the unscheduled joints per cell (0: --points)
 };
 
 bool parse_list(const std::string& v, double unit, std::vector<double>& out) {
@@ -172,6 +173,7 @@ int run_schedule(const Model& model, const Options& o) {
     PostureGrid<double, N> grid{center - Vec<double, N>::Constant(o.half_width),
                                 center + Vec<double, N>::Constant(o.half_width), o.points};
     if (o.half_width == 0.0) grid.joint_points.fill(1);
+    else if (o.other_points > 0) grid.joint_points.fill(o.other_points);
     for (int d = 0; d < dims; ++d) {
       const int j = s.joint[d];
       grid.lower(j) = qc(j) - 0.5 * s.cell_width[d] - s.hysteresis;
@@ -329,6 +331,8 @@ int main(int argc, char** argv) {
     } else if (a == "--schedule-lower-deg" || a == "--schedule-width-deg") {
       if (!parse_list(v, kDeg, a == "--schedule-lower-deg" ? o.schedule_lower : o.schedule_width))
         return usage((a + " needs comma-separated numbers").c_str());
+    } else if (a == "--other-points") {
+      o.other_points = std::atoi(v.c_str());
     } else if (a == "--schedule-max-norm") {
       o.schedule_max_norm = std::atof(v.c_str());
     } else if (a == "--hysteresis-deg") {

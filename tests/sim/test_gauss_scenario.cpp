@@ -76,7 +76,6 @@ TEST(GaussScenario, ExactModelTracksTheFigureEight) {
 // are off by millimetres, OSFTDE (time-delay estimation) by far less.
 TEST(GaussScenario, TimeDelayEstimationBeatsTheWrongModel) {
   const GaussScenarioOptions o = short_options();
-  const GaussCaseModels models = gauss_case_models(GaussModelError::alternating_10pct, o.relative_error);
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::alternating_10pct);
   CHECK_TRUE(nominal.admissible);
   const GaussCaseResult m2 =

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <array>
 #include <cstdint>
+#include <cstdio>
 #include <type_traits>
 #include <tuple>
 
@@ -25,6 +26,7 @@
 #include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/counting_scalar.hpp"
 #include "osftde_generated/nominal_inertia_panda.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp"
 #include "panda_instances.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -204,4 +206,47 @@ TEST(FlopCount, CountsAgainstTable2) {
     CHECK_TRUE_TEXT(r.table2_osf > r.table2_tde, r.what);
     CHECK_TRUE_TEXT(r.osf / r.tde >= r.table2_osf / r.table2_tde, r.what);
   }
+}
+
+// The configuration-scheduled A_bar on the paper's arm (its generated table):
+// a step inside the cell of the last one costs the constant A_bar's FLOPs on
+// the controller's scalar (the lookup compares the posture with the cell's
+// box in double: no arithmetic on S), a step that switches cells adds the
+// recomputed estimate (A_bar'^-1 Gamma(t-L) and each level's projection).
+TEST(FlopCount, ScheduledNominalInertiaAddsFlopsOnlyAtASwitch) {
+  using Arm = PlanarChain<Counted, 3>;
+  using C = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+  const NominalInertiaSchedule<3>& s = generated::paper_arm_alternating_5pct_schedule;
+  const double edge = s.lower[0] + 2 * s.cell_width[0];  // q2 between its cells 1 and 2
+  const Vec<double, 3> qa(0.5, edge - 0.1, 0.5), qb(0.5, edge + 0.1, 0.5);
+  C::Config config{};
+  config.kinematics = paper_3dof_arm<Counted>();
+  config.period = Counted(1e-3);
+  std::apply([](auto&... g) { ((g.kp.setConstant(Counted(100.0)), g.kv.setConstant(Counted(20.0))), ...); },
+             config.gains);
+  config.torque_limit.setConstant(Counted(1e9));
+  config.nominal_inertia_inverse =
+      schedule_matrix<Counted, 3>(s.nominal_inertia_inverse, schedule_cell<double, 3>(s, qa));
+  C constant(config);
+  config.schedule = &s;
+  C scheduled(config);
+  C::References refs;
+  std::array<std::uint64_t, 4> f_constant{}, f_scheduled{};
+  const Vec<double, 3> path[4] = {qa, qa + Vec<double, 3>::Constant(1e-3), qb, qb + Vec<double, 3>::Constant(1e-3)};
+  for (int k = 0; k < 4; ++k) {
+    JointMeasurement<Counted, 3> m;
+    m.q = path[k].cast<Counted>();
+    m.qd = Vec<Counted, 3>::Constant(Counted(0.1 * k));
+    f_constant[std::size_t(k)] = osftde::sim::counted_ops([&] { (void)constant.step(m, refs); }).flops();
+    f_scheduled[std::size_t(k)] = osftde::sim::counted_ops([&] { (void)scheduled.step(m, refs); }).flops();
+  }
+  std::printf("\n  paper arm OSFTDE FLOPs per step, constant / scheduled: %llu / %llu (no history), %llu / %llu, "
+              "%llu / %llu (switch), %llu / %llu",
+              (unsigned long long)f_constant[0], (unsigned long long)f_scheduled[0],
+              (unsigned long long)f_constant[1], (unsigned long long)f_scheduled[1],
+              (unsigned long long)f_constant[2], (unsigned long long)f_scheduled[2],
+              (unsigned long long)f_constant[3], (unsigned long long)f_scheduled[3]);
+  LONGS_EQUAL(1, scheduled.schedule_switches());
+  for (int k : {0, 1, 3}) LONGS_EQUAL(f_constant[std::size_t(k)], f_scheduled[std::size_t(k)]);
+  CHECK(f_scheduled[2] > f_constant[2]);
 }

@@ -9,6 +9,8 @@
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
+#include "osftde/nominal_inertia_table.hpp"
+#include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -131,4 +133,34 @@ TEST(NoAllocation, OsftdeWithTheEstimateFilterAndTheCorrectionDoesNotAllocate) {
     CHECK(!is_fault(out.status));
   }
   CHECK_EQUAL(0u, count.count());
+}
+
+TEST(NoAllocation, OsftdeWithAScheduledNominalInertiaDoesNotAllocate) {
+  // The configuration-scheduled A_bar, switching cells at every step (q2
+  // alternating across a cell boundary beyond the hysteresis): the lookup,
+  // the copy of the cell's pair and the recomputed estimate.
+  using Arm = PlanarChain<double, 3>;
+  using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+  const NominalInertiaSchedule<3>& s = generated::paper_arm_alternating_5pct_schedule;
+  Osftde::Config tc{paper_3dof_arm<double>(), Mat<double, 3, 3>::Zero(), 1e-3, {}, Vec<double, 3>::Constant(100.0)};
+  set_gains(tc.gains);
+  tc.schedule = &s;
+  Osftde osftde(tc);
+  CHECK(osftde.nominal_inertia_valid());
+  Osftde::References refs;
+  std::get<0>(refs).position = Vec<double, 2>(0.1, 1.0);
+  const double boundary = s.lower[0] + 2 * s.cell_width[0];  // between the q2 cells 1 and 2
+  test::CountAllocations count;
+  {
+    EigenMallocForbidden guard;
+    for (int i = 0; i < 100; ++i) {
+      JointMeasurement<double, 3> m;
+      m.q = Vec<double, 3>(0.5, boundary + (i % 2 ? 2.0 : -2.0) * s.hysteresis, 0.5);
+      m.qd = Vec<double, 3>(0.1, -0.2, 0.3);
+      const auto out = osftde.step(m, refs);
+      (void)out;
+    }
+  }
+  CHECK_EQUAL(0u, count.count());
+  LONGS_EQUAL(99, osftde.schedule_switches());
 }

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "osftde/hal/cyclic_executive.hpp"
+#include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/bus_case.hpp"
 #include "osftde/spatial_chain.hpp"
 #include "osftde/types.hpp"
@@ -83,6 +84,9 @@ struct GaussNominalInertia {
   Mat<double, 7, 7> nominal_inertia_inverse = Mat<double, 7, 7>::Identity();
   double scale = 1.0, worst_energy_norm = 0.0;
   bool admissible = false;
+  // Beyond the paper: a configuration-scheduled A_bar (OsftdeController::Config::schedule);
+  // nullptr = the constant pair above.
+  const NominalInertiaSchedule<7>* schedule = nullptr;
 };
 
 // True plant and the controller's model for a model error.

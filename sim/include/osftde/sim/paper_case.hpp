@@ -63,6 +63,9 @@ struct PaperScenarioOptions {
   double tde_ideal_velocity_gain = 0.0;  // Config::correction.ideal_velocity_gain [1/s]
   double tde_switching_gain = 0.0;       // Config::correction.switching_gain [task unit/s^2]
   double tde_boundary_layer = 1e-3;      // Config::correction.boundary_layer [task unit/s]
+  // With a scheduled A_bar (NominalInertia::schedule): Config::schedule_recompute_estimate
+  // (false only to compare, in the tests, with the estimate kept across a switch).
+  bool tde_schedule_recompute = true;
 };
 
 // Desired orientation phi_d(t) = phi_0 + Delta s(t), s = ((1 - cos w t) / 2)^2:
