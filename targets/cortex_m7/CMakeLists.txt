@@ -41,23 +41,24 @@ else()
   set(tool_depends osftde_host_tools)
 endif()
 set(generated_dir ${CMAKE_BINARY_DIR}/generated)
-set(nominal_header ${generated_dir}/osftde_generated/nominal_inertia_paper_arm.hpp)
-add_custom_command(
-  OUTPUT ${nominal_header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
-  COMMAND ${tool} --model paper_arm ${OSFTDE_NOMINAL_ARGS} --name paper_arm --out ${nominal_header}
-  DEPENDS ${tool_depends}
-  COMMENT "Choosing the nominal inertia A_bar for paper_arm (host tool)"
-  VERBATIM)
-# The Panda's, for panda_replay.cpp (sim/step_replay.hpp).
-set(panda_nominal_header ${generated_dir}/osftde_generated/nominal_inertia_panda.hpp)
-add_custom_command(
-  OUTPUT ${panda_nominal_header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
-  COMMAND ${tool} --model panda ${OSFTDE_PANDA_NOMINAL_ARGS} --name panda --out ${panda_nominal_header}
-  DEPENDS ${tool_depends}
-  COMMENT "Choosing the nominal inertia A_bar for panda (host tool)"
-  VERBATIM)
+# The paper arm's A_bar (main.cpp) and the Panda's (panda_replay.cpp, sim/step_replay.hpp).
+set(nominal_headers)
+foreach(variant paper_arm panda)
+  if(variant STREQUAL "panda")
+    set(args ${OSFTDE_PANDA_NOMINAL_ARGS})
+  else()
+    set(args ${OSFTDE_NOMINAL_ARGS})
+  endif()
+  set(header ${generated_dir}/osftde_generated/nominal_inertia_${variant}.hpp)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
+    COMMAND ${tool} --model ${variant} ${args} --name ${variant} --out ${header}
+    DEPENDS ${tool_depends}
+    COMMENT "Choosing the nominal inertia A_bar for ${variant} (host tool)"
+    VERBATIM)
+  list(APPEND nominal_headers ${header})
+endforeach()
 
 # Last on every link line of this folder: newlib's libc and libm, libgcc.
 set(CMAKE_CXX_STANDARD_LIBRARIES "-Wl,--start-group -lc -lm -lgcc -Wl,--end-group")
@@ -94,7 +95,7 @@ function(osftde_m7_image target)
   set_property(TARGET ${target} APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/osftde_m7.ld)
 endfunction()
 
-osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_header} ${panda_nominal_header})
+osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_headers})
 add_custom_command(TARGET osftde_m7 POST_BUILD
   COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DELF=$<TARGET_FILE:osftde_m7> -DFLASH_KIB=${OSFTDE_M7_FLASH_KIB}
           -DRAM_KIB=${OSFTDE_M7_RAM_KIB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/osftde_m7_size.txt

@@ -84,26 +84,25 @@ bool parse_list(const std::string& v, double unit, std::vector<double>& out) {
   return !out.empty();
 }
 
+// A brace list of 17-digit numbers (a row-major matrix, a vector, a list).
+template <typename T>
+std::string list_literal(const T* v, std::size_t n) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "{";
+  for (std::size_t i = 0; i < n; ++i) s << (i ? ", " : "") << v[i];
+  s << "}";
+  return s.str();
+}
+template <typename T>
+std::string list_literal(const std::vector<T>& v) { return list_literal(v.data(), v.size()); }
 template <int N>
 std::string matrix_literal(const Mat<double, N, N>& m) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "{";
-  for (int r = 0; r < N; ++r)
-    for (int c = 0; c < N; ++c) s << (r || c ? ", " : "") << m(r, c);
-  s << "}";
-  return s.str();
+  const Eigen::Matrix<double, N, N, Eigen::RowMajor> r = m;
+  return list_literal(r.data(), N * N);
 }
-
 template <int N>
-std::string vector_literal(const Vec<double, N>& v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "{";
-  for (int i = 0; i < N; ++i) s << (i ? ", " : "") << v(i);
-  s << "}";
-  return s.str();
-}
+std::string vector_literal(const Vec<double, N>& v) { return list_literal(v.data(), N); }
 
 template <int N>
 std::string degrees(const Vec<double, N>& q) {
@@ -115,27 +114,23 @@ std::string degrees(const Vec<double, N>& q) {
   return s.str();
 }
 
-template <typename T>
-std::string list_literal(const std::vector<T>& v, int precision = 17) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << "{";
-  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
-  s << "}";
-  return s.str();
-}
-
 // The configuration-scheduled A_bar: every cell chosen and checked, the table
 // written only if every cell is admissible.
+// A(q) of the model.
 template <typename Model>
-int run_schedule(const Model& model, const Options& o) {
+Mat<double, Model::dof, Model::dof> model_inertia(const Model& model, const Vec<double, Model::dof>& q) {
+  typename model_traits<Model>::Kinematics kin;
+  forward_kinematics(model, q, kin);
+  return mass_matrix(model, kin);
+}
+
+template <typename Model>
+int run_schedule(const Model& model, const Options& o, const Vec<double, Model::dof>& center, TdeNorm norm) {
   constexpr int N = Model::dof;
   const int dims = static_cast<int>(o.schedule_joints.size());
   if (dims < 1 || dims > kMaxScheduledJoints || static_cast<int>(o.schedule_lower.size()) != dims ||
       static_cast<int>(o.schedule_width.size()) != dims || static_cast<int>(o.schedule_cells.size()) != dims)
     return usage("--schedule-joints, -lower-deg, -width-deg and -cells need one entry per scheduled joint (1..3)");
-  if (static_cast<int>(o.center.size()) != N)
-    return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
   NominalInertiaSchedule<N> s{};
   s.dims = dims;
   s.hysteresis = o.hysteresis;
@@ -149,14 +144,7 @@ int run_schedule(const Model& model, const Options& o) {
       return usage("a scheduled joint out of range, fewer than one cell, or a cell not wider than twice the hysteresis");
     s.cell_count *= s.cells[d];
   }
-  Vec<double, N> center;
-  for (int i = 0; i < N; ++i) center(i) = o.center[i];
-  const TdeNorm norm = o.norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
-  auto inertia_at = [&](const Vec<double, N>& q) {
-    typename model_traits<Model>::Kinematics kin;
-    forward_kinematics(model, q, kin);
-    return mass_matrix(model, kin);
-  };
+  auto inertia_at = [&](const Vec<double, N>& q) { return model_inertia(model, q); };
 
   std::vector<double> scale, worst, a_bar, a_bar_inverse;
   std::vector<int> refused;
@@ -232,19 +220,15 @@ int run_schedule(const Model& model, const Options& o) {
 // The search, the report and the header for a model of N joints.
 template <typename Model>
 int run(const Model& model, const Options& o) {
-  if (!o.schedule_joints.empty()) return run_schedule(model, o);
   constexpr int N = Model::dof;
   if (static_cast<int>(o.center.size()) != N)
     return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
   Vec<double, N> center;
   for (int i = 0; i < N; ++i) center(i) = o.center[i];
   const TdeNorm norm = o.norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
+  if (!o.schedule_joints.empty()) return run_schedule(model, o, center, norm);
 
-  auto inertia_at = [&](const Vec<double, N>& q) {
-    typename model_traits<Model>::Kinematics kin;
-    forward_kinematics(model, q, kin);
-    return mass_matrix(model, kin);
-  };
+  auto inertia_at = [&](const Vec<double, N>& q) { return model_inertia(model, q); };
   const Vec<double, N> hw = Vec<double, N>::Constant(o.half_width);
   const PostureGrid<double, N> grid{center - hw, center + hw, o.points};
   const Mat<double, N, N> shape = inertia_at(center);

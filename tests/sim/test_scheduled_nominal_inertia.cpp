@@ -95,9 +95,11 @@ TEST(ScheduledNominalInertia, SwingsTheConstantAbarLosesAreKept) {
 }
 
 // At a switch the estimate is recomputed with the new A_bar: the torque
-// changes no more than between any two cycles of the swing. Kept across the
-// switch (the old A_bar's estimate with the new A_bar), it jumps by
-// (A_bar' - A_bar) q-ddot(t-L).
+// changes no more than between any two cycles of the swing (measured: 0.033
+// N m at 9 switches, 0.040 N m the largest step elsewhere; holding takes about
+// 10 N m). Kept across the switch (the old A_bar's estimate with the new
+// A_bar), it jumps by (A_bar' - A_bar) q-ddot(t-L) (measured 2.27 N m, 69x),
+// and back at the next step.
 TEST(ScheduledNominalInertia, SwitchingCellsLeavesNoTorqueJump) {
   PaperScenarioOptions o = swing(-40.0);
   const PaperCaseResult recomputed =
@@ -112,5 +114,5 @@ TEST(ScheduledNominalInertia, SwitchingCellsLeavesNoTorqueJump) {
   CHECK(r.switches >= 2);
   CHECK_FALSE(recomputed.faulted || kept.faulted);
   CHECK(r.at_switch <= r.elsewhere);
-  CHECK(k.at_switch > 5.0 * r.at_switch);
+  CHECK(k.at_switch > 20.0 * r.at_switch);
 }

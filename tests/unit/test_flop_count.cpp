@@ -248,5 +248,5 @@ TEST(FlopCount, ScheduledNominalInertiaAddsFlopsOnlyAtASwitch) {
               (unsigned long long)f_constant[3], (unsigned long long)f_scheduled[3]);
   LONGS_EQUAL(1, scheduled.schedule_switches());
   for (int k : {0, 1, 3}) LONGS_EQUAL(f_constant[std::size_t(k)], f_scheduled[std::size_t(k)]);
-  CHECK(f_scheduled[2] > f_constant[2]);
+  LONGS_EQUAL(f_constant[2] + 92, f_scheduled[2]);  // 383 + 92: A_bar'^-1 Gamma(t-L) and the two levels' recompute
 }

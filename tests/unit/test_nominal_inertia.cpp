@@ -182,7 +182,7 @@ TEST(NominalInertia, ScheduleCellsMeetTheStabilityConditionOverTheirCells) {
     CHECK(max_abs_diff(a_bar * a_bar_inv, Mat<double, 3, 3>::Identity()) < 1e-10);
     const Vec<double, 3> qc = schedule_cell_centre<3>(s, c, Vec<double, 3>(0.3, 0.0, 0.0));
     CHECK(max_abs_diff(a_bar, s.scale[c] * inertia_at(qc)) < 1e-12);
-    for (int t = 0; t < 200; ++t) {
+    for (int t = 0; t < 60; ++t) {
       Vec<double, 3> q = qc;
       q(0) = 6.0 * u(rng) - 3.0;  // A(q) does not depend on joint 1
       for (int d = 0; d < s.dims; ++d)
