@@ -11,6 +11,7 @@
 #include "osftde/sim/in_process_loop.hpp"
 #include "osftde/sim/joint_map_bus.hpp"
 #include "osftde/sim/nominal_inertia_design.hpp"
+#include "osftde/sim/panda_model_error.hpp"
 #include "osftde/sim/planar_plant.hpp"
 
 namespace osftde::sim {
@@ -66,8 +67,13 @@ void quintic_ramp(double s, double& r, double& r_integral, double& r_dot) {
 // measured joint state): one copy of the path and of Table I's metrics.
 struct FigureEightProbe {
   FigureEightProbe(const FigureEight& e, const GaussCaseModels& m, const GaussScenarioOptions& opts, double score,
-                   const Mat<double, 7, 7>* nominal)
-      : eight(e), models(m), o(opts), score_from(score), nominal_inertia(nominal) {}
+                   const GaussNominalInertia* nominal)
+      : eight(e),
+        models(m),
+        o(opts),
+        score_from(score),
+        nominal_inertia(nominal ? &nominal->nominal_inertia : nullptr),
+        schedule(nominal ? nominal->schedule : nullptr) {}
 
   const Refs& references(double t) {
     auto& r = std::get<0>(refs);
@@ -86,11 +92,19 @@ struct FigureEightProbe {
     forward_kinematics(models.plant, q, kin);
     const Vec<double, 3> x = kin.tool_position;
     const double err = (x - xd).norm();
+    // The scheduled controller's A_bar at q (its rule: the cell kept within the hysteresis).
+    if (schedule && (cell < 0 || !schedule_cell_holds<double, 7>(*schedule, cell, q))) {
+      cell = schedule_cell<double, 7>(*schedule, q);
+      scheduled_a_bar = schedule_matrix<double, 7>(schedule->nominal_inertia, cell);
+    }
     if (t >= score_from - 0.5 * o.period) {
       sum_squared += err * err;
       ++scored;
       res.max_error_m = std::max(res.max_error_m, std::isfinite(err) ? err : INFINITY);
-      if (nominal_inertia) {
+      if (schedule) {
+        res.max_tde_energy_norm =
+            std::max(res.max_tde_energy_norm, tde_energy_norm<double, 7>(mass_matrix(models.plant, kin), scheduled_a_bar));
+      } else if (nominal_inertia) {
         res.max_tde_energy_norm =
             std::max(res.max_tde_energy_norm, tde_energy_norm<double, 7>(mass_matrix(models.plant, kin), *nominal_inertia));
       }
@@ -119,6 +133,9 @@ struct FigureEightProbe {
   const GaussScenarioOptions& o;
   double score_from;
   const Mat<double, 7, 7>* nominal_inertia;
+  const NominalInertiaSchedule<7>* schedule;
+  int cell = -1;
+  Mat<double, 7, 7> scheduled_a_bar = Mat<double, 7, 7>::Zero();
   Refs refs;
   SpatialKinematics<double, 7> kin;
   double sum_squared = 0.0;
@@ -158,6 +175,7 @@ Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o,
   std::get<0>(c.gains) = task_gains(o);
   c.torque_limit = o.torque_limit;
   c.posture = posture(o);
+  c.schedule = nominal.schedule;
   return Osftde(c);
 }
 
@@ -176,12 +194,12 @@ hal::SafetyEnvelope<double, 7> envelope(const GaussScenarioOptions& o) {
 template <typename Controller>
 void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
                       const FigureEight& eight, double end_time, double score_from,
-                      const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
+                      const GaussNominalInertia* nominal, bool keep_rows, GaussCaseResult& res) {
   SpatialPlant<double, 7> plant = make_plant(models, o);
 
   const long steps = static_cast<long>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
-  FigureEightProbe probe(eight, models, o, score_from, nominal_inertia);
+  FigureEightProbe probe(eight, models, o, score_from, nominal);
   auto references_at = [&](hal::TimeNs stamp) -> const Refs& { return probe.references(static_cast<double>(stamp) * 1e-9); };
   auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) {
     probe.record(plant.time(), plant.q(), plant.qd(), tau, task.last_status(), keep_rows, res);
@@ -208,7 +226,7 @@ FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cyc
   const double score_from = o.settle_time + o.ramp_time;
   if (!(end_time > 0.0)) end_time = score_from + o.scored_cycles * cycle_time;
   Osftde controller = make_osftde(models, o, nominal);
-  FigureEightProbe probe(eight, models, o, score_from, &nominal.nominal_inertia);
+  FigureEightProbe probe(eight, models, o, score_from, &nominal);
 
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
@@ -279,37 +297,10 @@ void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<do
 
 GaussCaseModels gauss_case_models(GaussModelError e, double relative_error) {
   GaussCaseModels m{models::panda<double>(), models::panda<double>()};
-  if (e == GaussModelError::alternating_10pct) {
-    // Masses and inertias of the controller's model off by +/- r, alternating
-    // link by link (a uniform scaling would leave M^-1-weighted laws unchanged).
-    for (int i = 0; i < 7; ++i) {
-      const double f = 1.0 + (i % 2 == 0 ? relative_error : -relative_error);
-      m.controller.mass[i] *= f;
-      m.controller.inertia[i] *= f;
-    }
-  }
+  // Masses and inertias of the controller's model off by +/- r, alternating
+  // link by link (sim/panda_model_error.hpp, shared with the A_bar tool).
+  if (e == GaussModelError::alternating_10pct) m.controller = panda_alternating_model<double>(relative_error);
   return m;
-}
-
-GaussNominalInertia choose_gauss_nominal_inertia(const SpatialChain<double, 7>& model, const GaussScenarioOptions& o) {
-  SpatialKinematics<double, 7> kin;
-  auto inertia_at = [&](const Vec<double, 7>& q) {
-    forward_kinematics(model, q, kin);
-    return mass_matrix(model, kin);
-  };
-  PostureGrid<double, 7> grid;
-  grid.lower = o.rest_posture.array() - o.grid_half_width;
-  grid.upper = o.rest_posture.array() + o.grid_half_width;
-  grid.points = o.grid_points;
-  const Mat<double, 7, 7> shape = inertia_at(o.rest_posture);
-  const auto r = choose_nominal_inertia<double, 7>(inertia_at, grid, shape, TdeNorm::energy);
-  GaussNominalInertia n;
-  n.nominal_inertia = r.nominal_inertia;
-  n.nominal_inertia_inverse = r.nominal_inertia_inverse;
-  n.scale = r.scale;
-  n.worst_energy_norm = r.worst_norm;
-  n.admissible = r.admissible;
-  return n;
 }
 
 GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError err, double cycle_time,
@@ -324,7 +315,7 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   const double end_time = score_from + o.scored_cycles * cycle_time;
   if (which == GaussScenarioController::osftde) {
     Osftde controller = make_osftde(models, o, nominal);
-    run_through_loop(controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows, res);
+    run_through_loop(controller, models, o, eight, end_time, score_from, &nominal, keep_rows, res);
   } else {
     Gauss::Config c;
     c.model = models.controller;
@@ -340,13 +331,9 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   return res;
 }
 
-std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool keep_rows,
-                                            std::vector<GaussNominalInertia>* nominal_out) {
+std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal,
+                                            bool keep_rows) {
   std::vector<GaussTableRow> rows;
-  std::vector<GaussNominalInertia> nominal;
-  for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
-    nominal.push_back(choose_gauss_nominal_inertia(gauss_case_models(e, o.relative_error).controller, o));
-  }
   for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
     for (GaussScenarioController c : {GaussScenarioController::gauss_m2, GaussScenarioController::gauss_m1,
                                       GaussScenarioController::gauss_identity, GaussScenarioController::osftde}) {
@@ -355,7 +342,6 @@ std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, bool 
       rows.push_back(std::move(row));
     }
   }
-  if (nominal_out) *nominal_out = nominal;
   return rows;
 }
 

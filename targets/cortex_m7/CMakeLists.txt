@@ -4,6 +4,7 @@
 # "Cortex-M7 image". Built only by a cross configure (the top-level CMakeLists.txt
 # stops after this folder).
 include(${PROJECT_SOURCE_DIR}/cmake/paper_nominal_inertia.cmake)
+include(${PROJECT_SOURCE_DIR}/cmake/panda_nominal_inertia.cmake)
 
 # Budgets: the regions of the linker script (an image that does not fit fails the
 # link) and the size report. The board itself has 4 MiB at 0x0 and 4 MiB at
@@ -40,14 +41,24 @@ else()
   set(tool_depends osftde_host_tools)
 endif()
 set(generated_dir ${CMAKE_BINARY_DIR}/generated)
-set(nominal_header ${generated_dir}/osftde_generated/nominal_inertia_paper_arm.hpp)
-add_custom_command(
-  OUTPUT ${nominal_header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
-  COMMAND ${tool} --model paper_arm ${OSFTDE_NOMINAL_ARGS} --name paper_arm --out ${nominal_header}
-  DEPENDS ${tool_depends}
-  COMMENT "Choosing the nominal inertia A_bar for paper_arm (host tool)"
-  VERBATIM)
+# The paper arm's A_bar (main.cpp) and the Panda's (panda_replay.cpp, sim/step_replay.hpp).
+set(nominal_headers)
+foreach(variant paper_arm panda)
+  if(variant STREQUAL "panda")
+    set(args ${OSFTDE_PANDA_NOMINAL_ARGS})
+  else()
+    set(args ${OSFTDE_NOMINAL_ARGS})
+  endif()
+  set(header ${generated_dir}/osftde_generated/nominal_inertia_${variant}.hpp)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
+    COMMAND ${tool} --model ${variant} ${args} --name ${variant} --out ${header}
+    DEPENDS ${tool_depends}
+    COMMENT "Choosing the nominal inertia A_bar for ${variant} (host tool)"
+    VERBATIM)
+  list(APPEND nominal_headers ${header})
+endforeach()
 
 # Last on every link line of this folder: newlib's libc and libm, libgcc.
 set(CMAKE_CXX_STANDARD_LIBRARIES "-Wl,--start-group -lc -lm -lgcc -Wl,--end-group")
@@ -84,7 +95,7 @@ function(osftde_m7_image target)
   set_property(TARGET ${target} APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/osftde_m7.ld)
 endfunction()
 
-osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_header})
+osftde_m7_image(osftde_m7 main.cpp panda_replay.cpp ${nominal_headers})
 add_custom_command(TARGET osftde_m7 POST_BUILD
   COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DELF=$<TARGET_FILE:osftde_m7> -DFLASH_KIB=${OSFTDE_M7_FLASH_KIB}
           -DRAM_KIB=${OSFTDE_M7_RAM_KIB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/osftde_m7_size.txt
