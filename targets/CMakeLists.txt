@@ -59,3 +59,9 @@ target_compile_options(firmware PRIVATE ${OSFTDE_WARNINGS})
 add_executable(sensing_study sensing_study/main.cpp)
 target_link_libraries(sensing_study PRIVATE osftde::sim osftde::generated)
 target_compile_options(sensing_study PRIVATE ${OSFTDE_WARNINGS})
+
+# The soak (README "The soak"): the Panda's figure eight through the loop for
+# an hour of simulated time with injected faults and recoveries, checked.
+add_executable(soak soak/main.cpp)
+target_link_libraries(soak PRIVATE osftde::sim)
+target_compile_options(soak PRIVATE ${OSFTDE_WARNINGS})

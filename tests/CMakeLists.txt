@@ -88,7 +88,7 @@ set_source_files_properties(unit/test_urdf.cpp PROPERTIES
 osftde_add_test_suite(sim_tests LABEL sim
   SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp
           sim/test_paper_scenario.cpp sim/test_timing_contract.cpp sim/test_joint_limits.cpp
-          sim/test_sensing.cpp
+          sim/test_sensing.cpp sim/test_stall_monitor.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
 
 # urdf_tool on a bad URDF: non-zero exit, the error on stderr.

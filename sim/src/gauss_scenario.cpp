@@ -1,4 +1,5 @@
 #include "osftde/sim/gauss_scenario.hpp"
+#include "osftde/sim/gauss_loop_parts.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -125,8 +126,10 @@ struct FigureEightProbe {
   long scored = 0;
 };
 
-// The true robot at the rest posture.
-SpatialPlant<double, 7> make_plant(const GaussCaseModels& models, const GaussScenarioOptions& o) {
+}  // namespace
+
+// The scenario's pieces (gauss_loop_parts.hpp).
+SpatialPlant<double, 7> gauss_plant(const GaussCaseModels& models, const GaussScenarioOptions& o) {
   SpatialPlant<double, 7>::Config pc;
   pc.model = models.plant;
   pc.period = o.period;
@@ -137,7 +140,7 @@ SpatialPlant<double, 7> make_plant(const GaussCaseModels& models, const GaussSce
 }
 
 // The path through the tool position at the rest posture.
-FigureEight make_figure_eight(const GaussCaseModels& models, const GaussScenarioOptions& o, double cycle_time) {
+FigureEight gauss_figure_eight(const GaussCaseModels& models, const GaussScenarioOptions& o, double cycle_time) {
   SpatialKinematics<double, 7> kin;
   forward_kinematics(models.plant, o.rest_posture, kin);
   FigureEight eight;
@@ -150,7 +153,7 @@ FigureEight make_figure_eight(const GaussCaseModels& models, const GaussScenario
   return eight;
 }
 
-Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o, const GaussNominalInertia& nominal) {
+PandaOsftde gauss_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o, const GaussNominalInertia& nominal) {
   Osftde::Config c;
   c.kinematics = models.controller;
   c.nominal_inertia_inverse = nominal.nominal_inertia_inverse;
@@ -161,8 +164,7 @@ Osftde make_osftde(const GaussCaseModels& models, const GaussScenarioOptions& o,
   return Osftde(c);
 }
 
-// The loop's torque envelope: the scenario's limits.
-hal::SafetyEnvelope<double, 7> envelope(const GaussScenarioOptions& o) {
+hal::SafetyEnvelope<double, 7> gauss_envelope(const GaussScenarioOptions& o) {
   hal::SafetyEnvelope<double, 7> e;
   e.limit = o.torque_limit;
   e.rate_limit = o.torque_rate_limit;
@@ -173,11 +175,13 @@ hal::SafetyEnvelope<double, 7> envelope(const GaussScenarioOptions& o) {
   return e;
 }
 
+namespace {
+
 template <typename Controller>
 void run_through_loop(Controller& controller, const GaussCaseModels& models, const GaussScenarioOptions& o,
                       const FigureEight& eight, double end_time, double score_from,
                       const Mat<double, 7, 7>* nominal_inertia, bool keep_rows, GaussCaseResult& res) {
-  SpatialPlant<double, 7> plant = make_plant(models, o);
+  SpatialPlant<double, 7> plant = gauss_plant(models, o);
 
   const long steps = static_cast<long>(std::llround(end_time / o.period));
   if (keep_rows) res.rows.reserve(static_cast<std::size_t>(steps) + 1);
@@ -187,7 +191,7 @@ void run_through_loop(Controller& controller, const GaussCaseModels& models, con
     probe.record(plant.time(), plant.q(), plant.qd(), tau, task.last_status(), keep_rows, res);
   };
   ScenarioClock clock(/*realtime=*/false);
-  const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, envelope(o), kGaussSchedule,
+  const InProcessRunStats stats = run_in_process_loop(clock, plant, controller, gauss_envelope(o), kGaussSchedule,
                                                       static_cast<std::uint64_t>(steps) + 1, references_at, after_cycle);
   probe.finish(res);
   res.safe_stop = stats.safe_stop;
@@ -204,10 +208,10 @@ FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cyc
   res.model_error = err;
   res.cycle_time = cycle_time;
   const GaussCaseModels models = gauss_case_models(err, o.relative_error);
-  const FigureEight eight = make_figure_eight(models, o, cycle_time);
+  const FigureEight eight = gauss_figure_eight(models, o, cycle_time);
   const double score_from = o.settle_time + o.ramp_time;
   if (!(end_time > 0.0)) end_time = score_from + o.scored_cycles * cycle_time;
-  Osftde controller = make_osftde(models, o, nominal);
+  Osftde controller = gauss_osftde(models, o, nominal);
   FigureEightProbe probe(eight, models, o, score_from, &nominal.nominal_inertia);
 
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(end_time / o.period));
@@ -216,7 +220,7 @@ FigureEightBusResult run_osftde_on_bus(Bus& bus, GaussModelError err, double cyc
   auto record = [&](double t, const Vec<double, 7>& q, const Vec<double, 7>& qd, const Vec<double, 7>& tau,
                     StepStatus status) { probe.record(t, q, qd, tau, status, keep_rows, res); };
   const hal::StaticSchedule<3> schedule = scenario_schedule(static_cast<hal::TimeNs>(std::llround(o.period * 1e9)));
-  out.loop = run_case_on_bus(bus, controller, envelope(o), schedule, steps, realtime, b, references, record,
+  out.loop = run_case_on_bus(bus, controller, gauss_envelope(o), schedule, steps, realtime, b, references, record,
                              out.running_cycles);
   probe.finish(res);
   res.safe_stop = out.loop.stop_reason != hal::SafeStopReason::none && out.loop.stop_reason != hal::SafeStopReason::requested;
@@ -319,11 +323,11 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
   res.controller = which;
   res.model_error = err;
   res.cycle_time = cycle_time;
-  const FigureEight eight = make_figure_eight(models, o, cycle_time);
+  const FigureEight eight = gauss_figure_eight(models, o, cycle_time);
   const double score_from = o.settle_time + o.ramp_time;
   const double end_time = score_from + o.scored_cycles * cycle_time;
   if (which == GaussScenarioController::osftde) {
-    Osftde controller = make_osftde(models, o, nominal);
+    Osftde controller = gauss_osftde(models, o, nominal);
     run_through_loop(controller, models, o, eight, end_time, score_from, &nominal.nominal_inertia, keep_rows, res);
   } else {
     Gauss::Config c;
@@ -443,7 +447,7 @@ FigureEightBusResult run_figure_eight_osftde_joint_mapped(const hal::canopen::Jo
                                                           const GaussNominalInertia& nominal, bool keep_rows,
                                                           int torque_delay) {
   const GaussCaseModels models = gauss_case_models(e, o.relative_error);
-  SpatialPlant<double, 7> plant = make_plant(models, o);
+  SpatialPlant<double, 7> plant = gauss_plant(models, o);
   InProcessBus<double, 7, SpatialPlant<double, 7>> inner(plant);
   JointMapBus<InProcessBus<double, 7, SpatialPlant<double, 7>>> bus(inner, map, torque_delay);
   BusCaseOptions b;

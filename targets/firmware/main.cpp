@@ -9,7 +9,7 @@
 //            [--scenario paper|figure_eight] [--controller osftde] [--model-error E]
 //            [--period S] [--duration S] [--settle S] [--cycle-time S] [--end-time S] [--grid-points P]
 //            [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS] [--stop-timeout-ms MS]
-//            [--compare-inprocess [--tolerance T]]
+//            [--compare-inprocess [--tolerance T]] [--watchdog-ms MS] [--stall-on-sigusr2 MS]
 //
 // paper: E = none|inertia_5pct|params_5pct|payload_5pct, --duration and
 // --settle of the swing, period 1 ms. figure_eight: E = none|alternating_10pct,
@@ -36,6 +36,19 @@
 // Writes DIR/hil_<controller>_<model error>.csv (the scenario's columns,
 // measured; figure_eight: hil_<robot>_figure_eight_<controller>_<error>.csv)
 // and DIR/hil_summary.json.
+//
+// The control task's monitor (hal/linux/monitor_thread.hpp): a thread of its
+// own watches the control task's kicks on the monotonic clock; when none
+// comes for --watchdog-ms (default: lock-step 500 ms + the collect timeout, the
+// longest a healthy lock-step cycle waits; real time 20 periods; 0: off) it
+// latches the stop and sends NMT enter pre-operational to every node on every
+// bus through CAN sockets of its own: the drives leave operational, react as
+// to a lost connection (0x6007 = 1: quick stop) and act on no RPDO from then
+// on, so whatever the control thread writes when it wakes is not acted on.
+// The control task, when it wakes, obeys the latch (reason watchdog, fault,
+// zero torque) and the firmware exits 3. --stall-on-sigusr2 MS: on SIGUSR2
+// the control thread sleeps MS ms after its current cycle (a test hook for the
+// HIL check firmware_stall).
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -46,6 +59,8 @@
 #include <string>
 
 #include "osftde/hal/canopen/master.hpp"
+#include "osftde/hal/canopen/protocol.hpp"
+#include "osftde/hal/linux/monitor_thread.hpp"
 #include "osftde/hal/linux/realtime.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
@@ -59,6 +74,8 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<int> g_stall_ms{0};  // --stall-on-sigusr2: what SIGUSR2 asks of the control thread
+int g_stall_on_sigusr2 = 0;
 
 struct Options {
   std::string ifaces = "vcan0";
@@ -74,6 +91,8 @@ struct Options {
   std::string out = "results/hil";
   bool realtime = false, full_tpdo = false, compare = false;
   double collect_timeout_ms = -1.0, stop_timeout_ms = 2000.0, tolerance = 0.0;
+  double watchdog_ms = -1.0;  // the monitor's timeout; -1: the default (see the header), 0: no monitor
+  int stall_on_sigusr2 = 0;   // ms
 };
 
 [[noreturn]] void usage(const char* why) {
@@ -84,6 +103,7 @@ struct Options {
                "  figure_eight: [--cycle-time S] [--end-time S] [--grid-points P], E = none|alternating_10pct\n"
                "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
                "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T] [--drive-delay 0|1]]\n"
+               "  [--watchdog-ms MS] [--stall-on-sigusr2 MS]\n"
                "  timing mode: firmware --timing --iface vcan0[,vcan1] --drives N [--period S] [--cycles K]\n"
                "               [--environment TEXT] [--out DIR] [--no-step]   (drive_emulator --robot rotors --drives N;\n"
                "               with 3 or 7 drives the shipped OSFTDE step runs in each cycle unless --no-step)\n",
@@ -125,6 +145,8 @@ Options parse(int argc, char** argv) {
     else if (a == "--stop-timeout-ms") o.stop_timeout_ms = std::atof(next().c_str());
     else if (a == "--compare-inprocess") o.compare = true;
     else if (a == "--tolerance") o.tolerance = std::atof(next().c_str());
+    else if (a == "--watchdog-ms") o.watchdog_ms = std::atof(next().c_str());
+    else if (a == "--stall-on-sigusr2") o.stall_on_sigusr2 = std::atoi(next().c_str());
     else usage(("unknown option " + a).c_str());
   }
   if (o.timing) {
@@ -146,6 +168,7 @@ Options parse(int argc, char** argv) {
   if (!(o.period >= 1e-4 && o.period <= 1e-2)) usage("--period must be within 0.1..10 ms");
   if (!(o.cycle_time > 0.0) || !(o.end_time >= 0.0)) usage("--cycle-time must be > 0, --end-time >= 0");
   if (o.grid_points < 1 || o.grid_points > 5) usage("--grid-points must be 1..5");
+  if (o.stall_on_sigusr2 < 0) usage("--stall-on-sigusr2 must be >= 0");
   return o;
 }
 
@@ -180,6 +203,24 @@ void print_can_stats(std::FILE* f, const char* name, const osftde::hal::CanStats
                static_cast<unsigned long long>(s.rx_timeouts), static_cast<unsigned long long>(s.error_frames),
                static_cast<unsigned long long>(s.bus_off));
 }
+
+// The firmware's safe stop from the monitor thread: NMT enter pre-operational
+// to every node, on every bus, through sockets only this thread uses (nothing
+// the control thread touches).
+struct MonitorStop {
+  osftde::hal::SocketCanIface* ifaces = nullptr;
+  int buses = 0;
+  std::atomic<int>* frames_sent = nullptr;
+  void operator()(osftde::hal::TimeNs now) const {
+    using namespace osftde::hal;
+    const CanFrame f = canopen::encode_nmt({canopen::NmtCommand::enter_pre_operational, 0});
+    int sent = 0;
+    for (int b = 0; b < buses; ++b)
+      if (ifaces[b].send(f, now + 20 * kNsPerMs) == CanResult::ok) ++sent;
+    frames_sent->store(sent);
+  }
+};
+using Monitor = osftde::hal::MonitorThread<MonitorStop>;
 
 // What a scenario run over the bus leaves for the report, whichever scenario.
 struct Outcome {
@@ -226,7 +267,7 @@ std::string format(const char* fmt, double a, double b = 0.0) {
 }
 
 Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& master,
-                  const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo) {
+                  const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo, Monitor* monitor) {
   using namespace osftde;
   namespace fs = std::filesystem;
   sim::PaperModelError err{};
@@ -245,6 +286,7 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
   sim::BusCaseResult ref;
   if (opt.compare) ref = sim::run_paper_osftde_joint_mapped(map.channel.data(), err, o, nominal, true, opt.drive_delay);
   const sim::BusCaseResult r = sim::run_paper_osftde_over_can(master, err, o, nominal, true, bo);
+  if (monitor != nullptr) monitor->stop();  // the run is over: the kicks stop now
   Outcome out = after_run(master, r, static_cast<std::uint64_t>(std::llround((o.settle_time + o.duration) / o.period)) + 1,
                           r.paper.faulted, r.paper.safe_stop);
   out.metrics_text = format("OSFTDE over CAN, paper scenario: max EE deviation %.3f mm, max orientation error %.3f deg",
@@ -264,7 +306,7 @@ Outcome run_paper(const Options& opt, osftde::hal::canopen::CanOpenMaster& maste
 }
 
 Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster& master,
-                         const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo) {
+                         const osftde::sim::RobotJointMap& map, const osftde::sim::BusCaseOptions& bo, Monitor* monitor) {
   using namespace osftde;
   namespace fs = std::filesystem;
   sim::GaussModelError err{};
@@ -291,6 +333,7 @@ Outcome run_figure_eight(const Options& opt, osftde::hal::canopen::CanOpenMaster
                                                     true, opt.drive_delay);
   const sim::FigureEightBusResult r =
       sim::run_figure_eight_osftde_over_can(master, err, opt.cycle_time, opt.end_time, o, nominal, true, opt.realtime, bo);
+  if (monitor != nullptr) monitor->stop();
   const double end_time = opt.end_time > 0.0 ? opt.end_time : o.settle_time + o.ramp_time + o.scored_cycles * opt.cycle_time;
   Outcome out = after_run(master, r, static_cast<std::uint64_t>(std::llround(end_time / o.period)) + 1, r.eight.faulted,
                           r.eight.safe_stop);
@@ -405,7 +448,47 @@ int main(int argc, char** argv) {
   bo.stop = &g_stop;
   bo.actuation_delay = opt.drive_delay;  // the drives actuate at the next SYNC: the estimate must know
   bo.report = opt.realtime ? stdout : nullptr;
-  const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo) : run_figure_eight(opt, master, map, bo);
+  // The control task's monitor: its own thread and its own sockets.
+  const double watchdog_ms = opt.watchdog_ms >= 0.0 ? opt.watchdog_ms
+                             : opt.realtime         ? 20.0 * opt.period * 1e3
+                                                    : 500.0 + static_cast<double>(bo.collect_timeout) * 1e-6;
+  hal::Watchdog watchdog;
+  hal::SocketCanIface monitor_ifaces[hal::canopen::kMaxBuses];
+  std::atomic<int> monitor_frames{0};
+  Monitor* monitor = nullptr;
+  Monitor monitor_thread(watchdog, static_cast<hal::TimeNs>(watchdog_ms * 1e6), hal::kNsPerMs,
+                         MonitorStop{monitor_ifaces, buses, &monitor_frames});
+  if (watchdog_ms > 0.0) {
+    for (int b = 0; b < buses; ++b) {
+      const hal::CanFilter none{0x7FF, 0x7FF};  // receives nothing but 0x7FF, which CANopen does not use
+      if (!monitor_ifaces[b].open(ifaces[b].ifname()) || !monitor_ifaces[b].set_filters(&none, 1)) {
+        std::fprintf(stderr, "firmware: monitor: %s\n", monitor_ifaces[b].error_text());
+        return 1;
+      }
+    }
+    if (!monitor_thread.start(opt.realtime ? 90 : 0)) {
+      std::fprintf(stderr, "firmware: monitor: no thread\n");
+      return 1;
+    }
+    monitor = &monitor_thread;
+    bo.watchdog = &watchdog;
+    std::printf("watchdog: monitor thread%s, timeout %.1f ms, poll 1 ms\n",
+                opt.realtime ? (monitor_thread.priority_granted() ? " at SCHED_FIFO 90" : " (SCHED_FIFO 90 refused)") : "",
+                watchdog_ms);
+  }
+  if (opt.stall_on_sigusr2 > 0) {
+    g_stall_on_sigusr2 = opt.stall_on_sigusr2;
+    std::signal(SIGUSR2, [](int) { g_stall_ms.store(g_stall_on_sigusr2); });
+    bo.stall_ms = &g_stall_ms;
+  }
+  const Outcome r = opt.scenario == "paper" ? run_paper(opt, master, map, bo, monitor)
+                                            : run_figure_eight(opt, master, map, bo, monitor);
+  monitor_thread.stop();
+  const bool watchdog_fired = monitor != nullptr && monitor_thread.fired();
+  if (watchdog_fired)
+    std::printf("watchdog: no control cycle for %.1f ms: stop latched, NMT enter pre-operational sent on %d of %d bus(es)\n",
+                (monitor_thread.monitor().fired_at() - monitor_thread.monitor().last_progress()) * 1e-6,
+                monitor_frames.load(), buses);
 
   std::printf("shutdown: %s after %d SYNC cycle(s), then NMT pre-operational\n",
               r.down.disabled ? "every live drive switch on disabled or fault" : "NOT every drive disabled",
@@ -454,12 +537,14 @@ int main(int argc, char** argv) {
                  "  %s,\n"
                  "  \"master\": {\"collects\": %u, \"timeouts\": %u, \"malformed\": %u, \"unexpected\": %u, "
                  "\"tx_failures\": %u, \"emcy\": %u, \"heartbeat_timeouts\": %u},\n"
-                 "  \"compared_with_inprocess\": %s, \"max_abs_difference\": %.9g\n}\n",
+                 "  \"compared_with_inprocess\": %s, \"max_abs_difference\": %.9g,\n"
+                 "  \"watchdog_ms\": %.9g, \"watchdog_fired\": %s, \"watchdog_nmt_buses\": %d\n}\n",
                  opt.robot.c_str(), opt.scenario.c_str(), opt.ifaces.c_str(), opt.model_error.c_str(), opt.period,
                  opt.realtime ? "realtime" : "lock-step", static_cast<unsigned long long>(r.running_cycles),
                  hal::to_string(r.loop.final_mode), hal::to_string(r.loop.stop_reason), r.metrics_json.c_str(), bs.reads,
                  bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
-                 bs.heartbeat_timeouts, r.compared ? "true" : "false", r.max_difference);
+                 bs.heartbeat_timeouts, r.compared ? "true" : "false", r.max_difference, watchdog_ms,
+                 watchdog_fired ? "true" : "false", monitor_frames.load());
     std::fclose(f);
   } else {
     ok = false;

@@ -9,6 +9,7 @@
 
 #include "alloc_counter.hpp"
 #include "osftde/controllers/osftde.hpp"
+#include "osftde/hal/control_monitor.hpp"
 #include "osftde/hal/control_task.hpp"
 #include "osftde/hal/cyclic_executive.hpp"
 #include "osftde/sim/in_process_bus.hpp"
@@ -163,14 +164,35 @@ TEST(ControlTask, NanFromASensorLeadsToSafeStop) {
   CHECK(rig.task.last_status() == StepStatus::fault_invalid_measurement);
 }
 
-TEST(ControlTask, StalledControlTaskTripsTheWatchdog) {
+// The monitor's latch, checked by hand here (the real thread, a stalled step
+// and the loop: test_stall_monitor.cpp).
+TEST(ControlTask, WatchdogLatchStopsTheTaskAtItsNextCycle) {
+  hal::Watchdog watchdog;
+  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
+  c.watchdog = &watchdog;
   Rig rig;
-  rig.cycle(0);
-  rig.task.supervise(4 * kNsPerMs);
-  CHECK(!rig.task.stopped());
-  rig.task.supervise(6 * kNsPerMs);  // 5 ms without a control cycle
-  CHECK(rig.task.stop_reason() == hal::SafeStopReason::watchdog);
+  hal::ControlTask<Bus, Osftde> task(rig.bus, rig.controller, rig.trace, c);
+  auto cycle = [&](hal::TimeNs now) { return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
+  hal::StallMonitor monitor(watchdog, 5 * kNsPerMs);  // on its own clock: times given by hand
+  CHECK(!monitor.check(0));                           // not armed: no kick yet
+  for (int i = 0; i < 3; ++i) cycle(i * kNsPerMs);
+  CHECK_EQUAL(3u, watchdog.kicks());
+  CHECK(!monitor.check(100 * kNsPerMs));  // progress seen: armed from here
+  rig.plant.reset(Vec<double, 3>(0.6, 0.9, 0.5));  // away from the reference: the controller's torque is not zero
+  CHECK(!cycle(3 * kNsPerMs).isZero(0.0));
+  CHECK(!monitor.check(101 * kNsPerMs));
+  CHECK(!monitor.check(106 * kNsPerMs));  // 5 ms since the change was seen: not beyond
+  CHECK(!task.stopped());
+  CHECK(monitor.check(106 * kNsPerMs + 1));
+  CHECK(watchdog.tripped());
+  CHECK(!monitor.check(200 * kNsPerMs));  // once
+  CHECK(cycle(4 * kNsPerMs).isZero(0.0));
+  CHECK(task.stop_reason() == hal::SafeStopReason::watchdog);
+  CHECK(task.mode() == hal::ControlMode::fault);
   CHECK(rig.bus.pending_torque().isZero(0.0));
+  task.reset();  // refused: the monitor took the drives; a new bring-up is needed
+  CHECK(task.mode() == hal::ControlMode::fault);
+  CHECK(cycle(5 * kNsPerMs).isZero(0.0));
 }
 
 TEST(ControlTask, WholeLoopDoesNotAllocate) {

@@ -4,7 +4,7 @@
 
 #include "osftde/hal/cyclic_executive.hpp"
 #include "osftde/hal/latency_histogram.hpp"
-#include "osftde/hal/watchdog.hpp"
+#include "osftde/hal/control_monitor.hpp"
 #include "osftde/sim/virtual_clock.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -139,12 +139,34 @@ TEST(Timing, HistogramStatisticsAndOverflow) {
   DOUBLES_EQUAL((98.0 * 2500 + 7000 + 50000) / 100.0, h.mean(), 1e-9);
 }
 
-TEST(Timing, WatchdogExpiresOnlyAfterItsTimeout) {
-  hal::Watchdog w(5 * kNsPerMs);
-  CHECK(!w.expired(100 * kNsPerMs));  // not armed before the first kick
-  w.kick(10 * kNsPerMs);
-  CHECK(!w.expired(15 * kNsPerMs));
-  CHECK(w.expired(15 * kNsPerMs + 1));
-  w.kick(16 * kNsPerMs);
-  CHECK(!w.expired(20 * kNsPerMs));
+TEST(Timing, StallMonitorFiresOnceAfterItsTimeoutWithoutProgress) {
+  hal::Watchdog w;
+  hal::StallMonitor m(w, 5 * kNsPerMs);
+  CHECK(!m.check(0));
+  CHECK(!m.check(100 * kNsPerMs));  // not armed before the first kick
+  w.kick();
+  CHECK(!m.check(101 * kNsPerMs));  // progress seen at 101 ms
+  CHECK(!m.check(106 * kNsPerMs));
+  w.kick();
+  CHECK(!m.check(106 * kNsPerMs + 1));  // a kick in time: seen at 106 ms + 1
+  CHECK(!m.check(111 * kNsPerMs + 1));
+  CHECK(!w.tripped());
+  CHECK(m.check(111 * kNsPerMs + 2));  // 5 ms + 1 ns without a change
+  CHECK(w.tripped());
+  CHECK_EQUAL(111 * kNsPerMs + 2, m.fired_at());
+  CHECK_EQUAL(106 * kNsPerMs + 1, m.last_progress());
+  w.kick();
+  CHECK(!m.check(112 * kNsPerMs));  // once: a late kick does not undo the latch
+  CHECK(w.tripped());
+}
+
+TEST(Timing, StallMonitorRestartsItsTimerOnEveryKick) {
+  hal::Watchdog w;
+  hal::StallMonitor m(w, kNsPerMs);
+  for (int i = 0; i < 3; ++i) w.kick();
+  CHECK_EQUAL(3u, w.kicks());
+  CHECK(!m.check(0));
+  w.kick();
+  CHECK(!m.check(2 * kNsPerMs));  // a change resets the timer, whatever the gap before
+  CHECK(m.check(3 * kNsPerMs + 1));
 }

@@ -16,6 +16,15 @@
 // cycling. Zero torque is what the task commands in every cycle after a fault;
 // the drives do better where they can (a CiA 402 quick stop decelerates the
 // joint and then applies the brake).
+//
+// The watchdog (watchdog.hpp): the task kicks it at the start of every cycle;
+// a monitor outside the task (control_monitor.hpp: a thread or a timer
+// interrupt that keeps running when this task stalls) latches a stop when the
+// kicks stop coming, and commands the drives itself. The task obeys the latch
+// at the start of its next cycle and again just before it writes (a cycle that
+// stalled in the controller's step writes zero, not the torque it computed):
+// reason watchdog, mode fault at once (the monitor has taken the drives out of
+// operational, so the task cannot see them stop), zero torque from then on.
 #pragma once
 
 #include <cstdint>
@@ -49,7 +58,7 @@ enum class SafeStopReason : std::uint8_t {
   drive_left_enabled,// a drive left operation enabled on its own (its own quick stop: lost heartbeat, RPDO timeout)
   controller_fault,  // non-finite input or output of the controller
   bus_rejected,      // the bus refused a command
-  watchdog,          // the control task stopped running on time
+  watchdog,          // the control task stalled: its monitor latched the stop (control_monitor.hpp)
   link_lost,         // a drive's heartbeat timed out, or its bus went off
   bring_up_failed,   // the drives could not be configured
   enable_timeout,    // the drives did not reach operation enabled in time
@@ -92,7 +101,7 @@ inline constexpr FaultReaction kFaultReactions[] = {
     {SafeStopReason::drive_left_enabled, DriveRequest::quick_stop},
     {SafeStopReason::controller_fault, DriveRequest::quick_stop},
     {SafeStopReason::bus_rejected, DriveRequest::quick_stop},
-    {SafeStopReason::watchdog, DriveRequest::quick_stop},
+    {SafeStopReason::watchdog, DriveRequest::quick_stop},            // the monitor has stopped the drives already (NMT)
     {SafeStopReason::link_lost, DriveRequest::quick_stop},           // the drive on the lost link stops on its own timeout
     {SafeStopReason::bring_up_failed, DriveRequest::disable},        // nothing was enabled: keep it so
     {SafeStopReason::enable_timeout, DriveRequest::disable},
@@ -123,7 +132,6 @@ class ControlTask {
   struct Config {
     int max_missed_samples = 3;
     MissedSampleTorque missed_sample_torque = MissedSampleTorque::hold_last;
-    TimeNs watchdog_timeout = 5 * kNsPerMs;
     TimeNs collect_timeout = 500 * kNsPerUs;  // after the SYNC, on the bus's clock
     TimeNs enable_timeout = 2 * kNsPerS;      // enabling -> running, on the loop's clock
     TimeNs stop_timeout = 2 * kNsPerS;        // stopping -> stopped
@@ -136,6 +144,10 @@ class ControlTask {
     // The limits every command is brought within last, and the joint range
     // (safety_envelope.hpp). Required: the default (NaN) does not start.
     SafetyEnvelope<Scalar, N> envelope{};
+    // The watchdog the task kicks, shared with a monitor outside it (the
+    // monitor's timeout is its own). Null: the task's own, which nothing
+    // outside watches (a run without a monitor).
+    Watchdog* watchdog = nullptr;
   };
 
   ControlTask(Bus& bus, Controller& controller, TraceSink& trace, const Config& config)
@@ -143,7 +155,7 @@ class ControlTask {
         controller_(controller),
         trace_(trace),
         config_(config),
-        watchdog_(config.watchdog_timeout),
+        watchdog_(config.watchdog != nullptr ? *config.watchdog : own_watchdog_),
         config_valid_(config.envelope.valid() && config.period > 0 &&
                       (config.actuation_delay == 0 || config.actuation_delay == 1)) {}
 
@@ -154,7 +166,8 @@ class ControlTask {
   const Vec<Scalar, N>& cycle(TimeNs now, ReferenceSource&& references_at) {
     command_.setZero();
     last_status_ = StepStatus::ok;
-    watchdog_.kick(now);
+    watchdog_.kick();
+    if (watchdog_.tripped()) obey_watchdog(now);
     if (!config_valid_) {  // the bus is never touched: fault on the first tick, then nothing
       stop(now, SafeStopReason::invalid_configuration);
       return command_;
@@ -201,6 +214,10 @@ class ControlTask {
       }
     }
     if (mode_ == ControlMode::running) command_ = config_.envelope.apply(command_, sent_, period_s());
+    if (watchdog_.tripped()) {  // latched while this cycle ran (a stall in the step): its torque is not sent
+      obey_watchdog(now);
+      command_.setZero();
+    }
     if (bus_.write(command_) != BusResult::ok && mode_ == ControlMode::running) {
       stop(now, SafeStopReason::bus_rejected);
       command_.setZero();
@@ -211,17 +228,11 @@ class ControlTask {
   }
 
   // Supervision (slower rate): the bus's slow work (heartbeats, EMCY, bus
-  // state) and the watchdog.
+  // state). The watchdog is not checked here: this task runs in the control
+  // task's thread and cannot see it stall (the monitor does).
   void supervise(TimeNs now) {
     bus_.poll(now);
     if (mode_ == ControlMode::running && bus_.drives().link_lost) stop(now, SafeStopReason::link_lost);
-    if (!stopped() && watchdog_.expired(now)) {
-      trace_.event(now, TraceEvent::watchdog_expired, 0);
-      stop(now, SafeStopReason::watchdog);
-      command_.setZero();
-      bus_.write(command_);
-      wrote(now);
-    }
   }
 
   // An orderly stop asked from outside (end of the run, SIGINT): a quick stop.
@@ -231,9 +242,11 @@ class ControlTask {
   }
 
   // Back to enabling after a stop (the operator's reset): the latch is cleared
-  // and the drives asked to enable again.
+  // and the drives asked to enable again. Not after the watchdog: its monitor
+  // took the drives out of operational, so a new bring-up is needed (a new
+  // task and watchdog).
   void reset() {
-    if (mode_ == ControlMode::bringing_up || !config_valid_) return;
+    if (mode_ == ControlMode::bringing_up || !config_valid_ || watchdog_.tripped()) return;
     stop_reason_ = SafeStopReason::none;
     missed_ = 0;
     stepped_ = false;
@@ -346,6 +359,15 @@ class ControlTask {
   TimeNs bus_deadline(TimeNs) const { return bus_.now() + config_.collect_timeout; }
   Scalar period_s() const { return Scalar(static_cast<double>(config_.period) * 1e-9); }
 
+  // The monitor's latch: stop with reason watchdog (unless a stop began
+  // before) and go to fault at once, zero torque from then on.
+  void obey_watchdog(TimeNs now) {
+    if (mode_ == ControlMode::fault) return;
+    trace_.event(now, TraceEvent::watchdog_expired, 0);
+    stop(now, SafeStopReason::watchdog);
+    set_mode(now, ControlMode::fault);
+  }
+
   void stop(TimeNs now, SafeStopReason why) {
     if (stop_reason_ != SafeStopReason::none) return;
     stop_reason_ = why;
@@ -366,7 +388,8 @@ class ControlTask {
   Controller& controller_;
   TraceSink& trace_;
   Config config_;
-  Watchdog watchdog_;
+  Watchdog own_watchdog_;
+  Watchdog& watchdog_;
   bool config_valid_;
   Vec<Scalar, N> command_ = Vec<Scalar, N>::Zero();
   Vec<Scalar, N> sent_ = Vec<Scalar, N>::Zero();  // the last command written (the envelope's rate reference)

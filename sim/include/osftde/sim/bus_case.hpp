@@ -18,6 +18,13 @@ struct BusCaseOptions {
   const std::atomic<bool>* stop = nullptr;
   std::FILE* report = nullptr;  // the loop's timing report (realtime runs)
   int actuation_delay = 0;      // the drives apply a torque this many cycles after it is written (0 or 1)
+  // The control task's watchdog, shared with a monitor outside the loop
+  // (hal/control_monitor.hpp; the firmware's monitor thread). Null: none.
+  hal::Watchdog* watchdog = nullptr;
+  // A test hook (firmware --stall-on-sigusr2): when non-zero, the control
+  // thread sleeps this many ms after its current cycle, once (a stalled, not
+  // dead, control thread), and sets it back to zero.
+  std::atomic<int>* stall_ms = nullptr;
 };
 
 // A control schedule of the scenarios' shape at another period: control every

@@ -70,6 +70,13 @@ hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller,
     const auto& s = task.last_sample();
     record(scenario_time(s.stamp), s.joints.q, s.joints.qd, tau, task.last_status());
     ++running_cycles;
+    if (b.stall_ms != nullptr) {
+      const int ms = b.stall_ms->exchange(0);
+      if (ms > 0) {
+        const hal::PosixClock wall;
+        wall.sleep_until(wall.now() + ms * hal::kNsPerMs);
+      }
+    }
     return task.mode() == hal::ControlMode::running && running_cycles < steps + 1;
   };
   typename hal::ControlTask<Bus, Controller>::Config tc;
@@ -78,6 +85,7 @@ hal::ControlLoopStats run_case_on_bus(Bus& bus, Controller& controller,
   tc.stop_timeout = b.stop_timeout;
   tc.actuation_delay = b.actuation_delay;
   tc.envelope = envelope;
+  tc.watchdog = b.watchdog;
   hal::RingTrace<256> trace;
   ScenarioClock clock(realtime);
   const std::uint64_t max_ticks = steps + 1 + 600'000;  // room for bring-up, enabling and the stop
