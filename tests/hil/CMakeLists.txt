@@ -149,6 +149,11 @@ foreach(mode int term kill)
                                $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
                        IFACES vcan0 TIMEOUT 90)
 endforeach()
+# The control thread stalled (not killed): the firmware's monitor thread stops the drives.
+osftde_add_hil_check(NAME firmware_stall
+                     COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/firmware_stall.py
+                             $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                     IFACES vcan0 TIMEOUT 90)
 # An independent CANopen client (Debian's python3-can, none of our code)
 # against the emulator: SDO, aborts, NMT, the CiA 402 enable sequence.
 osftde_add_hil_check(NAME python_can_client
