@@ -91,6 +91,12 @@ osftde_add_test_suite(sim_tests LABEL sim
           sim/test_sensing.cpp sim/test_stall_monitor.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
 
+# The soak (targets/soak, README "The soak") for 2 s of simulated time with a
+# fault every ~0.3 s: the same checks as the documented hour, in the test build
+# (ASan, the Eigen malloc guard). The hour itself is not part of the test command.
+add_test(NAME soak.short COMMAND soak --seconds 2 --fault-every 0.3)
+set_tests_properties(soak.short PROPERTIES LABELS sim)
+
 # urdf_tool on a bad URDF: non-zero exit, the error on stderr.
 add_test(NAME urdf_tool.import_malformed_fails
          COMMAND urdf_tool import ${CMAKE_CURRENT_SOURCE_DIR}/data/malformed.urdf --name bad

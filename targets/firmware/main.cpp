@@ -43,7 +43,7 @@
 // longest a healthy lock-step cycle waits; real time 20 periods; 0: off) it
 // latches the stop and sends NMT enter pre-operational to every node on every
 // bus through CAN sockets of its own: the drives leave operational, react as
-// to a lost connection (0x6007 = 1: quick stop) and act on no RPDO from then
+// to a lost connection (0x6007, as the firmware configures it: quick stop) and act on no RPDO from then
 // on, so whatever the control thread writes when it wakes is not acted on.
 // The control task, when it wakes, obeys the latch (reason watchdog, fault,
 // zero torque) and the firmware exits 3. --stall-on-sigusr2 MS: on SIGUSR2

@@ -28,7 +28,7 @@
 //                 that cycle
 //   overrun       the control task's tick runs 1-3 periods long: the loop
 //                 skips those releases (counted), no stop
-//   torque_step   the reference jumps 0.2 m for 0.3 s (saturating torques):
+//   torque_step   the reference jumps 0.5 m for 0.3 s (saturating torques):
 //                 every command within the envelope; the arm may come to a
 //                 joint-limit stop (joint_position_limit / joint_velocity_limit)
 //                 or ride it out, both are the defined reaction
@@ -92,14 +92,20 @@ using hal::TimeNs;
 using Plant = sim::SpatialPlant<double, 7>;
 using Inner = sim::InProcessBus<double, 7, Plant>;
 
-// Resident pages (/proc/self/statm, second field).
-long resident_pages() {
+// Resident pages (/proc/self/statm: size, resident, shared): all, and the
+// anonymous ones (resident - shared: heap, stack, data; not the binary's and
+// libraries' file-backed pages, which come in as code paths first run).
+struct Rss {
+  long resident = -1, anonymous = -1;
+};
+Rss resident_pages() {
+  Rss r;
   std::FILE* f = std::fopen("/proc/self/statm", "r");
-  if (f == nullptr) return -1;
-  long size = 0, resident = -1;
-  if (std::fscanf(f, "%ld %ld", &size, &resident) != 2) resident = -1;
+  if (f == nullptr) return r;
+  long size = 0, resident = 0, shared = 0;
+  if (std::fscanf(f, "%ld %ld %ld", &size, &resident, &shared) == 3) r = {resident, resident - shared};
   std::fclose(f);
-  return resident;
+  return r;
 }
 
 // The in-process bus with one more fault: a NaN in the next sample's position.
@@ -182,7 +188,7 @@ Options parse(int argc, char** argv) {
     else usage(("unknown option " + a).c_str());
   }
   if (!(o.seconds > 0.0)) usage("the duration must be > 0");
-  if (!(o.fault_every >= 1.0)) usage("--fault-every must be >= 1 s");
+  if (!(o.fault_every >= 0.2)) usage("--fault-every must be >= 0.2 s");
   return o;
 }
 
@@ -272,19 +278,22 @@ int main(int argc, char** argv) {
     inner.drop_samples(false);
   };
 
-  long rss_start = 0;
-  bool counting_started = false;
-  const std::uint64_t warm_up = ticks < 2000 ? ticks / 2 : 2000;  // 2 s: every code path has run once
+  Rss rss_start;
+  bool counting_started = false, rss_taken = false;
+  const std::uint64_t warm_up = ticks < 8000 ? ticks / 4 : 2000;  // 2 s (a quarter of a short run)
 
   auto after_cycle = [&](const Vec<double, 7>& tau, auto& task) {
     const std::uint64_t tick = static_cast<std::uint64_t>(clock.now() / period);
-    if (!counting_started && tick >= warm_up) {
+    if (!counting_started) {  // from the first cycle on: the loop's own set-up is done
       counting_started = true;
-      rss_start = resident_pages();
       g_counting = true;
 #ifdef EIGEN_RUNTIME_NO_MALLOC
       Eigen::internal::set_is_malloc_allowed(false);
 #endif
+    }
+    if (!rss_taken && tick >= warm_up) {
+      rss_taken = true;
+      rss_start = resident_pages();  // (fopen allocates, with malloc: not counted, and freed)
     }
     const hal::ControlMode mode = task.mode();
     if (mode == hal::ControlMode::running) {
@@ -301,7 +310,7 @@ int main(int argc, char** argv) {
     // Every write counts for the rate, also the zero of a stop: the next
     // running cycle after a restart is rated against it.
     prev_tau = tau;
-    prev_valid = mode == hal::ControlMode::running;
+    prev_valid = true;
 
     if (active) {
       ++fault_cycle;
@@ -383,7 +392,7 @@ int main(int argc, char** argv) {
         break;
       case Fault::torque_step: {
         Vec<double, 3> d(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-        offset = 0.2 * d.normalized();
+        offset = 0.5 * d.normalized();
         break;
       }
     }
@@ -400,7 +409,7 @@ int main(int argc, char** argv) {
 #ifdef EIGEN_RUNTIME_NO_MALLOC
   Eigen::internal::set_is_malloc_allowed(true);
 #endif
-  const long rss_end = resident_pages();
+  const Rss rss_end = resident_pages();
   const std::uint64_t news = g_news;
 
   // Stops: each injected fault that must stop stops once; torque_step may.
@@ -433,12 +442,19 @@ int main(int argc, char** argv) {
   for (int r = 0; r < 16; ++r)
     if (stops_by_reason[r] > 0) std::printf(" %s %ld", hal::to_string(static_cast<hal::SafeStopReason>(r)), stops_by_reason[r]);
   std::printf("\n");
-  std::printf("max |tau_i| / limit_i = %.6f (%ld joint-cycles at the limit); max |dtau_i| / (rate_i L) = %.6f\n",
+  std::printf("max |tau_i| / limit_i = %.12f (%ld joint-cycles at the limit); max |dtau_i| / (rate_i L) = %.12f\n",
               max_torque_ratio, cycles_at_limit, max_rate_ratio);
   std::printf("overruns %" PRIu64 " (injected %" PRIu64 "), ticks skipped %" PRIu64 " (injected %" PRIu64 ")\n",
               s.loop.overruns, injected_overruns, s.loop.ticks_skipped, injected_skips);
-  std::printf("allocations (operator new) after the %.1f s warm-up: %" PRIu64 "; RSS %ld -> %ld pages\n",
-              static_cast<double>(warm_up) * o.period, news, rss_start, rss_end);
+  std::printf("allocations (operator new%s) in the loop: %" PRIu64 "; RSS from %.1f s on: %ld -> %ld pages, of them "
+              "anonymous %ld -> %ld\n",
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+              " and Eigen's malloc guard",
+#else
+              "",
+#endif
+              news, static_cast<double>(warm_up) * o.period, rss_start.resident, rss_end.resident, rss_start.anonymous,
+              rss_end.anonymous);
   char line[160];
   std::snprintf(line, sizeof line, "every injected fault answered as defined (%ld of %ld)", answered, injected);
   check(answered == injected && !active, line);
@@ -449,7 +465,18 @@ int main(int argc, char** argv) {
   check(s.loop.overruns == injected_overruns && s.loop.ticks_skipped == injected_skips,
         "no overrun in simulated time but the injected ones");
   check(news == 0, "no allocation in the loop after start-up");
-  check(rss_start > 0 && rss_end == rss_start, "no memory growth (RSS)");
+#if defined(__SANITIZE_ADDRESS__)
+#define OSFTDE_SOAK_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OSFTDE_SOAK_ASAN 1
+#endif
+#endif
+#ifdef OSFTDE_SOAK_ASAN
+  std::printf("  [--] memory growth not checked under AddressSanitizer (its shadow and quarantine pages grow the RSS)\n");
+#else
+  check(rss_start.anonymous > 0 && rss_end.anonymous <= rss_start.anonymous, "no memory growth (anonymous RSS)");
+#endif
   check(s.loop.ticks_run + s.loop.ticks_skipped == ticks, "every tick of the hour run or skipped");
   std::printf("soak: %s (seed %" PRIu64 ")\n", ok ? "PASSED" : "FAILED", opt.seed);
   return ok ? 0 : 1;

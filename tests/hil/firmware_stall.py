@@ -8,7 +8,7 @@ running cycles the check sends SIGUSR2 and the control thread sleeps 3 s after
 its current cycle. The firmware's monitor thread (hal/linux/monitor_thread.hpp)
 sees no kick for 300 ms, latches the stop and sends NMT enter pre-operational
 (node 0) through its own socket: each drive leaves operational and reacts as to
-a lost connection (0x6007 = 1: quick stop), long before its own RPDO deadline
+a lost connection (0x6007, as the firmware configures it: quick stop), long before its own RPDO deadline
 (0x1400:5 = 1000 ms in lock-step), which therefore never fires (no EMCY 0x8250:
 it is armed in operational only). The check reads each drive's statusword by
 SDO every ~20 ms meanwhile. When the control thread wakes it obeys the latch:
