@@ -477,7 +477,7 @@ int main(int argc, char** argv) {
 #else
   check(rss_start.anonymous > 0 && rss_end.anonymous <= rss_start.anonymous, "no memory growth (anonymous RSS)");
 #endif
-  check(s.loop.ticks_run + s.loop.ticks_skipped == ticks, "every tick of the hour run or skipped");
+  check(s.loop.ticks_run + s.loop.ticks_skipped == ticks, "every release of the run run or skipped");
   std::printf("soak: %s (seed %" PRIu64 ")\n", ok ? "PASSED" : "FAILED", opt.seed);
   return ok ? 0 : 1;
 }

@@ -41,17 +41,7 @@ SIGNAL_AT_SYNC = 300
 
 
 def start(name, emulator, firmware):
-    iface = h.first_iface()
-    out = h.results_dir(name)
-    h.warm(emulator, firmware)
-    cap = h.Capture(iface, out).start()
-    emu = h.Emulator(emulator, iface, out).start(iface)
-    sync = h.RawCan(iface, [(h.SYNC, 0x7FF)])
-    fw = h.Firmware(firmware, iface, out, FW_ARGS).start()
-    # Running from SYNC 4 (enabling takes 3): wait for SIGNAL_AT_SYNC of them.
-    ok = sync.wait_frames(lambda i, d: True, SIGNAL_AT_SYNC, 120)
-    sync.close()
-    return iface, out, cap, emu, fw, ok
+    return h.start_paper_run(name, emulator, firmware, FW_ARGS, SIGNAL_AT_SYNC)
 
 
 def graceful(c, mode, emulator, firmware):

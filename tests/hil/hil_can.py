@@ -546,6 +546,22 @@ def warm(*paths):
                 pass
 
 
+def start_paper_run(name, emulator, firmware, fw_args, at_sync):
+    """The firmware checks' start: capture, emulator (3 drives), firmware with `fw_args`, then waits
+    for `at_sync` SYNCs (running from SYNC 4: enabling takes 3). Returns (iface, out dir, capture,
+    emulator, firmware, whether the SYNCs came)."""
+    iface = first_iface()
+    out = results_dir(name)
+    warm(emulator, firmware)
+    cap = Capture(iface, out).start()
+    emu = Emulator(emulator, iface, out).start(iface)
+    sync = RawCan(iface, [(SYNC, 0x7FF)])
+    fw = Firmware(firmware, iface, out, fw_args).start()
+    ok = sync.wait_frames(lambda i, d: True, at_sync, 120)
+    sync.close()
+    return iface, out, cap, emu, fw, ok
+
+
 def show(title, text):
     print("--- %s ---" % title)
     print(text.rstrip(), flush=True)

@@ -13,14 +13,13 @@
 #include <cstdio>
 #include <vector>
 
-#include <Eigen/LU>
-
 #include "osftde/controllers/osftde.hpp"
 #include "osftde/hal/control_loop.hpp"
 #include "osftde/hal/linux/monitor_thread.hpp"
 #include "osftde/hal/linux/posix_clock.hpp"
 #include "osftde/sim/in_process_bus.hpp"
 #include "osftde/sim/virtual_clock.hpp"
+#include "paper_arm_case.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -29,11 +28,9 @@ using hal::kNsPerMs;
 using hal::TimeNs;
 
 namespace {
-using Arm = PlanarChain<double, 3>;
-using Osftde = OsftdeController<Arm, EndEffectorPositionTask, EndEffectorOrientationTask>;
+using Osftde = test::PaperArmOsftde;
 using Plant = sim::PlanarPlant<double, 3>;
 using Bus = sim::InProcessBus<double, 3>;
-const Vec<double, 3> kQ0(0.5, 1.0, 0.5);
 
 // OSFTDE whose step number `stall_step` first sleeps `stall` of wall time.
 struct StallingOsftde {
@@ -65,11 +62,10 @@ struct StallingOsftde {
 };
 
 struct StallRun {
-  Arm arm = paper_3dof_arm<double>();
-  Plant plant{plant_config(arm)};
+  Plant plant{plant_config()};
   Bus bus{plant};
-  StallingOsftde controller{Osftde(controller_config(arm))};
-  Osftde::References refs;
+  StallingOsftde controller{Osftde(test::paper_arm_osftde_config(100.0))};
+  Osftde::References refs = test::paper_arm_hold_at(test::kPaperArmQ0, 0.0, 0.05);  // a 0.05 rad turn: torque all along
   hal::RingTrace<64> trace;
   hal::Watchdog watchdog;
   // What the monitor's own stop saw: when, and from which thread.
@@ -80,26 +76,10 @@ struct StallRun {
   long cycles = 0, cycles_after_trip = 0, nonzero_after_trip = 0;
   hal::ControlLoopStats stats{};
 
-  StallRun() {
-    plant.reset(kQ0);
-    PlanarKinematics<double, 3> k;
-    forward_kinematics(arm, kQ0, k);
-    std::get<0>(refs).position = end_effector_pose(k).head<2>();
-    std::get<1>(refs).position(0) = end_effector_pose(k)(2) + 0.05;  // a 0.05 rad turn: torque all along
-  }
-  static Plant::Config plant_config(const Arm& a) {
+  StallRun() { plant.reset(test::kPaperArmQ0); }
+  static Plant::Config plant_config() {
     Plant::Config c;
-    c.model = a;
-    return c;
-  }
-  static Osftde::Config controller_config(const Arm& a) {
-    PlanarKinematics<double, 3> k;
-    forward_kinematics(a, kQ0, k);
-    Osftde::Config c{a, mass_matrix(a, k).inverse(), 1e-3, {}, Vec<double, 3>::Constant(100.0)};
-    std::get<0>(c.gains).kp.setConstant(100.0);
-    std::get<0>(c.gains).kv.setConstant(20.0);
-    std::get<1>(c.gains).kp.setConstant(100.0);
-    std::get<1>(c.gains).kv.setConstant(20.0);
+    c.model = paper_3dof_arm<double>();
     return c;
   }
 
