@@ -38,7 +38,8 @@
 // and DIR/hil_summary.json.
 //
 // The control task's monitor (hal/linux/monitor_thread.hpp): a thread of its
-// own watches the control task's kicks on the monotonic clock; when none
+// own watches the control task's kicks on the monotonic clock (every 1/20 of
+// the timeout, at least 1 ms); when none
 // comes for --watchdog-ms (default: lock-step 500 ms + the collect timeout, the
 // longest a healthy lock-step cycle waits; real time 20 periods; 0: off) it
 // latches the stop and sends NMT enter pre-operational to every node on every
@@ -49,6 +50,7 @@
 // zero torque) and the firmware exits 3. --stall-on-sigusr2 MS: on SIGUSR2
 // the control thread sleeps MS ms after its current cycle (a test hook for the
 // HIL check firmware_stall).
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -456,7 +458,11 @@ int main(int argc, char** argv) {
   hal::SocketCanIface monitor_ifaces[hal::canopen::kMaxBuses];
   std::atomic<int> monitor_frames{0};
   Monitor* monitor = nullptr;
-  Monitor monitor_thread(watchdog, static_cast<hal::TimeNs>(watchdog_ms * 1e6), hal::kNsPerMs,
+  // Polled every 1/20 of its timeout (at least 1 ms): the stop comes within
+  // 1.1 timeouts of the last kick, and the thread costs next to nothing (in a
+  // TCG guest every wake-up is dear).
+  const hal::TimeNs watchdog_poll = std::max<hal::TimeNs>(hal::kNsPerMs, static_cast<hal::TimeNs>(watchdog_ms * 1e6 / 20));
+  Monitor monitor_thread(watchdog, static_cast<hal::TimeNs>(watchdog_ms * 1e6), watchdog_poll,
                          MonitorStop{monitor_ifaces, buses, &monitor_frames});
   if (watchdog_ms > 0.0) {
     for (int b = 0; b < buses; ++b) {
@@ -472,9 +478,9 @@ int main(int argc, char** argv) {
     }
     monitor = &monitor_thread;
     bo.watchdog = &watchdog;
-    std::printf("watchdog: monitor thread%s, timeout %.1f ms, poll 1 ms\n",
+    std::printf("watchdog: monitor thread%s, timeout %.1f ms, poll %.1f ms\n",
                 opt.realtime ? (monitor_thread.priority_granted() ? " at SCHED_FIFO 90" : " (SCHED_FIFO 90 refused)") : "",
-                watchdog_ms);
+                watchdog_ms, static_cast<double>(watchdog_poll) * 1e-6);
   }
   if (opt.stall_on_sigusr2 > 0) {
     g_stall_on_sigusr2 = opt.stall_on_sigusr2;

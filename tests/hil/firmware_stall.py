@@ -72,7 +72,7 @@ def main():
     c.note("last SYNC before the NMT: SYNC %d at %+.1f ms from the signal" % (last_sync[1], (last_sync[0] - t_sig) * 1e3))
     # The control task kicks at the start of a cycle and sends the SYNC right after: the monitor's
     # timeout runs from about there (its RPDOs follow once the samples are in, tens of ms later in a TCG guest).
-    c.within("the monitor's NMT after the firmware's last SYNC (timeout %d ms, poll 1 ms)" % WATCHDOG_MS,
+    c.within("the monitor's NMT after the firmware's last SYNC (timeout %d ms, poll 15 ms)" % WATCHDOG_MS,
              (t_nmt - last_sync[0]) * 1e3, WATCHDOG_MS - 10, WATCHDOG_MS + 200, " ms")
     print("times in ms from each drive's last RPDO before the monitor's NMT (where its RPDO deadline starts):")
     for n in NODES:

@@ -14,6 +14,7 @@
 #include "osftde/hal/cyclic_executive.hpp"
 #include "osftde/sim/in_process_bus.hpp"
 #include "osftde/sim/virtual_clock.hpp"
+#include "paper_arm_case.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -46,12 +47,7 @@ struct Rig {
   // The loop's envelope: far from anything these tests command.
   static hal::ControlTask<Bus, Osftde>::Config task_config() {
     hal::ControlTask<Bus, Osftde>::Config c;
-    c.envelope.limit.setConstant(1e3);
-    c.envelope.rate_limit.setConstant(1e7);
-    c.envelope.position_min.setConstant(-100.0);
-    c.envelope.position_max.setConstant(100.0);
-    c.envelope.velocity_limit.setConstant(1e3);
-    c.envelope.position_margin.setConstant(0.1);
+    c.envelope = test::paper_arm_wide_envelope();
     return c;
   }
   static Plant::Config make_plant_config(const Arm& a) {

@@ -92,12 +92,7 @@ struct StallRun {
     hal::MonitorThread<decltype(on_stall)> monitor(watchdog, timeout, poll, on_stall);
     if (!monitor.start()) return false;
     hal::ControlTask<Bus, StallingOsftde>::Config tc;
-    tc.envelope.limit.setConstant(100.0);
-    tc.envelope.rate_limit.setConstant(1e7);
-    tc.envelope.position_min.setConstant(-100.0);
-    tc.envelope.position_max.setConstant(100.0);
-    tc.envelope.velocity_limit.setConstant(1e3);
-    tc.envelope.position_margin.setConstant(0.1);
+    tc.envelope = test::paper_arm_wide_envelope();
     tc.watchdog = &watchdog;
     constexpr hal::StaticSchedule<3> schedule{
         kNsPerMs, 100, {{{"control", 1, 600'000}, {"supervision", 10, 100'000}, {"telemetry", 100, 200'000}}}};

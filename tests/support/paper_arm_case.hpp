@@ -1,11 +1,13 @@
 // The paper's 3-DOF arm with OSFTDE as the closed-loop tests set it up:
 // kPaperArmQ0, the controller's Config, the
-// task references that hold (or offset) the pose, and a joint measurement.
+// task references that hold (or offset) the pose, a joint measurement, and a
+// loop envelope far from anything these tests command.
 #pragma once
 
 #include <Eigen/LU>
 
 #include "osftde/controllers/osftde.hpp"
+#include "osftde/hal/safety_envelope.hpp"
 
 namespace osftde::test {
 
@@ -44,6 +46,19 @@ inline JointMeasurement<double, 3> joint_measurement(const Vec<double, 3>& q,
   m.q = q;
   m.qd = qd;
   return m;
+}
+
+// The loop's envelope (required by the control task): 1e3 N m, 1e7 N m/s,
+// +/-100 rad, 1e3 rad/s, a 0.1 rad shield zone.
+inline hal::SafetyEnvelope<double, 3> paper_arm_wide_envelope() {
+  hal::SafetyEnvelope<double, 3> e;
+  e.limit.setConstant(1e3);
+  e.rate_limit.setConstant(1e7);
+  e.position_min.setConstant(-100.0);
+  e.position_max.setConstant(100.0);
+  e.velocity_limit.setConstant(1e3);
+  e.position_margin.setConstant(0.1);
+  return e;
 }
 
 }  // namespace osftde::test
