@@ -89,6 +89,7 @@ osftde_add_test_suite(sim_tests LABEL sim
   SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp
           sim/test_paper_scenario.cpp sim/test_timing_contract.cpp sim/test_joint_limits.cpp
           sim/test_sensing.cpp sim/test_singular_posture.cpp sim/test_scheduled_nominal_inertia.cpp
+          sim/test_stall_monitor.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
 
 # The scheduled A_bar: the tool refuses a table with a cell that violates the
@@ -99,6 +100,12 @@ add_test(NAME nominal_inertia_tool.schedule_refuses_an_inadmissible_cell
                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused_schedule.hpp
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/unit/nominal_inertia_tool_refuses.cmake)
 set_tests_properties(nominal_inertia_tool.schedule_refuses_an_inadmissible_cell PROPERTIES LABELS unit)
+
+# The soak (targets/soak, README "The soak") for 2 s of simulated time with a
+# fault every ~0.3 s: the same checks as the documented hour, in the test build
+# (ASan, the Eigen malloc guard). The hour itself is not part of the test command.
+add_test(NAME soak.short COMMAND soak --seconds 2 --fault-every 0.3)
+set_tests_properties(soak.short PROPERTIES LABELS sim)
 
 # urdf_tool on a bad URDF: non-zero exit, the error on stderr.
 add_test(NAME urdf_tool.import_malformed_fails
