@@ -171,6 +171,19 @@ Crossing cross(Controller& controller, const Panda& truth) {
   return c;
 }
 
+void report(const char* name, const Crossing& c);
+
+// The controller with the test's limits and gains, through the path.
+template <typename Controller>
+Crossing build_and_cross(const char* name, typename Controller::Config cfg) {
+  cfg.torque_limit = panda_torque_limit();
+  set_pose_gains(cfg.gains);
+  Controller controller(cfg);
+  const Crossing c = cross(controller, models::panda<double>());
+  report(name, c);
+  return c;
+}
+
 void report(const char* name, const Crossing& c) {
   std::printf(
       "%-14s max error %.2e m / %.2e rad, away from it %.2e m, last second %.2e m, largest torque step %.2f N m, "
@@ -217,16 +230,11 @@ TEST(SingularPosture, PathThroughTheStretchedPandaReallyIsSingular) {
 
 TEST(SingularPosture, OsfCrossesTheStretchedPandaAndRecovers) {
   using C = OsfController<Panda, ToolPositionTask, ToolOrientationTask>;
-  const Panda truth = models::panda<double>();
   C::Config cfg;
-  cfg.inertia_model = truth;
-  cfg.nonlinear_model = truth;
-  cfg.torque_limit = panda_torque_limit();
+  cfg.inertia_model = models::panda<double>();
+  cfg.nonlinear_model = cfg.inertia_model;
   cfg.posture = posture_at_start();
-  set_pose_gains(cfg.gains);
-  C controller(cfg);
-  const Crossing c = cross(controller, truth);
-  report("osf", c);
+  const Crossing c = build_and_cross<C>("osf", cfg);
   // Measured: max 1.15e-3 m, 4.6e-5 m away from q4*, 3.2e-7 m in the last
   // second; conditioning down to 3.6e-8 (damped). At the crossing one torque
   // step of 95.5 N m and 11 saturated cycles: the damping lets a spike through
@@ -237,14 +245,9 @@ TEST(SingularPosture, OsfCrossesTheStretchedPandaAndRecovers) {
 
 TEST(SingularPosture, PseudoInverseCrossesTheStretchedPandaAndRecovers) {
   using C = PseudoInverseController<Panda, ToolPositionTask, ToolOrientationTask>;
-  const Panda truth = models::panda<double>();
   C::Config cfg;
-  cfg.model = truth;
-  cfg.torque_limit = panda_torque_limit();
-  set_pose_gains(cfg.gains);
-  C controller(cfg);
-  const Crossing c = cross(controller, truth);
-  report("pseudo_inverse", c);
+  cfg.model = models::panda<double>();
+  const Crossing c = build_and_cross<C>("pseudo_inverse", cfg);
   // Measured: max 4.4e-3 m, 9.7e-4 m away from q4* (its level: no dynamics
   // model, no posture behaviour), 1.9e-3 m in the last second; torque steps
   // below 0.03 N m.
@@ -253,16 +256,11 @@ TEST(SingularPosture, PseudoInverseCrossesTheStretchedPandaAndRecovers) {
 
 TEST(SingularPosture, GaussCrossesTheStretchedPandaAndRecovers) {
   using C = GaussController<Panda, ToolPositionTask, ToolOrientationTask>;
-  const Panda truth = models::panda<double>();
   C::Config cfg;
-  cfg.model = truth;
+  cfg.model = models::panda<double>();
   cfg.metric = GaussMetric::inverse_inertia_squared;
-  cfg.torque_limit = panda_torque_limit();
   cfg.posture = posture_at_start();
-  set_pose_gains(cfg.gains);
-  C controller(cfg);
-  const Crossing c = cross(controller, truth);
-  report("gauss_m2", c);
+  const Crossing c = build_and_cross<C>("gauss_m2", cfg);
   // Measured: max 7.3e-5 m, 3.2e-7 m in the last second, torque steps below
   // 0.6 N m, no saturation (the closed form's pseudo-inverse damps by itself;
   // the Gauss controllers report no conditioning, README "Known limits").
