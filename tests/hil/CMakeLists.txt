@@ -150,12 +150,13 @@ foreach(mode int term kill)
                        IFACES vcan0 TIMEOUT 90)
 endforeach()
 # The control thread stalled (not killed): the firmware's monitor thread stops
-# the drives (tests/hil/firmware_stall.py). NOT in the session for now: in one
-# of two clean-clone runs the woken task recorded stop reason link_lost (the
-# drives' heartbeat consumer had fired during the 3 s stall) instead of
-# watchdog: the task must obey the monitor's latch before it judges the bus.
-# Run it by hand: vcan_run.sh --ifaces vcan0 -- python3 firmware_stall.py
-# <drive_emulator> <firmware> (README "The watchdog").
+# the drives; the woken task records reason watchdog even where the drives'
+# heartbeat consumer fired during the stall (ControlTask::supervise obeys the
+# latch before it judges the link).
+osftde_add_hil_check(NAME firmware_stall
+                     COMMAND ${OSFTDE_HIL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/firmware_stall.py
+                             $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                     IFACES vcan0 TIMEOUT 90)
 # An independent CANopen client (Debian's python3-can, none of our code)
 # against the emulator: SDO, aborts, NMT, the CiA 402 enable sequence.
 osftde_add_hil_check(NAME python_can_client

@@ -191,6 +191,39 @@ TEST(ControlTask, WatchdogLatchStopsTheTaskAtItsNextCycle) {
   CHECK(cycle(5 * kNsPerMs).isZero(0.0));
 }
 
+TEST(ControlTask, LostLinkSeenBySupervisionLeadsToSafeStop) {
+  Rig rig;
+  for (int i = 0; i < 5; ++i) rig.cycle(i * kNsPerMs);
+  rig.task.supervise(5 * kNsPerMs);
+  CHECK(!rig.task.stopped());
+  rig.bus.lose_link(true);
+  rig.task.supervise(6 * kNsPerMs);
+  CHECK(rig.task.stop_reason() == hal::SafeStopReason::link_lost);
+  CHECK(rig.task.mode() == hal::ControlMode::stopping);
+  CHECK(rig.cycle(7 * kNsPerMs).isZero(0.0));
+}
+
+// After a stall the woken thread may run its supervision before its next
+// cycle, when the drives' heartbeats have timed out too (HIL check
+// firmware_stall): the stop's reason is the stall, and the mode fault at once.
+TEST(ControlTask, SupervisionObeysTheWatchdogLatchBeforeItJudgesTheLink) {
+  hal::Watchdog watchdog;
+  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
+  c.watchdog = &watchdog;
+  Rig rig;
+  hal::ControlTask<Bus, Osftde> task(rig.bus, rig.controller, rig.trace, c);
+  auto cycle = [&](hal::TimeNs now) { return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
+  for (int i = 0; i < 3; ++i) cycle(i * kNsPerMs);
+  CHECK(task.mode() == hal::ControlMode::running);
+  watchdog.trip();        // the monitor, during the stall
+  rig.bus.lose_link(true);  // the drives' heartbeats timed out meanwhile
+  task.supervise(3 * kNsPerMs);
+  CHECK(task.stop_reason() == hal::SafeStopReason::watchdog);
+  CHECK(task.mode() == hal::ControlMode::fault);
+  CHECK(cycle(4 * kNsPerMs).isZero(0.0));
+  CHECK(task.stop_reason() == hal::SafeStopReason::watchdog);
+}
+
 TEST(ControlTask, WholeLoopDoesNotAllocate) {
   // Loop + control task + controller + in-process bus + plant, 200 ticks.
   Rig rig;

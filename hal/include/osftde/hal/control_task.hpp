@@ -228,9 +228,12 @@ class ControlTask {
   }
 
   // Supervision (slower rate): the bus's slow work (heartbeats, EMCY, bus
-  // state). The watchdog is not checked here: this task runs in the control
-  // task's thread and cannot see it stall (the monitor does).
+  // state). It runs in the control task's thread, so it cannot see that thread
+  // stall (the monitor does), but it obeys the monitor's latch before it judges
+  // the bus: after a stall the drives' heartbeats have timed out too, and the
+  // stop's reason is the stall (watchdog), not the link it caused.
   void supervise(TimeNs now) {
+    if (watchdog_.tripped()) obey_watchdog(now);
     bus_.poll(now);
     if (mode_ == ControlMode::running && bus_.drives().link_lost) stop(now, SafeStopReason::link_lost);
   }

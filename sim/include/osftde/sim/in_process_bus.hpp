@@ -9,7 +9,8 @@
 //
 // Fault injection for tests: drop_samples() makes the drives stop answering
 // (read() returns timeout, the plant keeps the last command for that period);
-// set_fault_bits() makes them report a fault.
+// set_fault_bits() makes them report a fault; lose_link() makes them report
+// a lost link (a heartbeat timed out, the bus off).
 //
 // Its lifecycle is immediate: bring-up and enabling are done when asked; a
 // quick stop, a disable or a shutdown can only mean zero torque here (there
@@ -43,6 +44,7 @@ class InProcessBus {
     d.all_enabled = enabled_;
     d.all_stopped = !enabled_;
     d.any_fault = fault_bits_ != 0;
+    d.link_lost = link_lost_;
     return d;
   }
   void sync(hal::TimeNs release) {
@@ -97,6 +99,7 @@ class InProcessBus {
 
   void drop_samples(bool on) { dropping_ = on; }
   void set_fault_bits(std::uint32_t bits) { fault_bits_ = bits; }
+  void lose_link(bool on) { link_lost_ = on; }
 
  private:
   Plant& plant_;
@@ -105,6 +108,7 @@ class InProcessBus {
   bool started_ = false;
   bool enabled_ = true;  // in-process drives are on until asked to stop
   bool dropping_ = false;
+  bool link_lost_ = false;
   bool synced_ = false;
   hal::TimeNs last_release_ = 0;
   int periods_ = 1;  // control periods to advance at the next read()
