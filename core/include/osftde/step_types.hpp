@@ -16,6 +16,21 @@ struct JointMeasurement {
   Vec<Scalar, N> qd = Vec<Scalar, N>::Zero();
 };
 
+// A six-axis force/torque sensor's reading, for the controllers that take a
+// contact force (impedance and hybrid control). The interaction wrench in the
+// papers' sense: the force F_e (OSFTDE paper, eq. 19) = F_C (Gauss paper,
+// eq. 34) that the tool exerts ON the environment [N], and its moment [N m]
+// about the sensor's origin, both in the sensor's frame (a flange-mounted
+// sensor: the flange frame). A controller rotates it into the base frame and
+// refers it to its task point with its own model. `valid` false: no reading
+// this cycle; a controller that needs one does not use a stale one.
+template <typename Scalar>
+struct WrenchMeasurement {
+  Vec<Scalar, 3> force = Vec<Scalar, 3>::Zero();
+  Vec<Scalar, 3> moment = Vec<Scalar, 3>::Zero();
+  bool valid = false;
+};
+
 enum class StepStatus : std::uint8_t {
   ok = 0,
   torque_saturated,           // at least one joint clamped to its limit
