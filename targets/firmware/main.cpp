@@ -7,7 +7,7 @@
 //
 //   firmware --iface vcan0[,vcan1] [--robot paper_3dof|panda] [--split K] [--node-base 1]
 //            [--scenario paper|figure_eight] [--controller osftde] [--model-error E]
-//            [--period S] [--duration S] [--settle S] [--cycle-time S] [--end-time S] [--grid-points P]
+//            [--period S] [--duration S] [--settle S] [--cycle-time S] [--end-time S]
 //            [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS] [--stop-timeout-ms MS]
 //            [--compare-inprocess [--tolerance T]] [--watchdog-ms MS] [--stall-on-sigusr2 MS]
 //
@@ -15,10 +15,10 @@
 // --settle of the swing, period 1 ms. figure_eight: E = none|alternating_10pct,
 // --cycle-time 8 or 4 s per figure eight, --end-time ends the run early (0:
 // settle + ramp + two scored cycles), A_bar the generated header's (the same as
-// host_sim's; --grid-points P is accepted and ignored: the grid is
-// cmake/panda_nominal_inertia.cmake's), period 2 ms by default: the Panda's four
-// drives on the first bus need 1275 bits per cycle (lean TPDO1), more than a
-// 1 Mbit/s bus carries in 1 ms, and the master refuses that (README, bus load).
+// host_sim's: the grid is cmake/panda_nominal_inertia.cmake's), period 2 ms
+// by default: the Panda's four drives on the first bus need 1275 bits per
+// cycle (lean TPDO1), more than a 1 Mbit/s bus carries in 1 ms, and the
+// master refuses that (README, bus load).
 //
 // Brings the drives up (NMT, SDO configuration, PDO mapping, CiA 402 enable),
 // runs the scenario, quick-stops the drives, puts them back to
@@ -86,7 +86,6 @@ struct Options {
   std::string robot = "paper_3dof", scenario = "paper", controller = "osftde", model_error = "none";
   int split = -1, node_base = 1;
   double duration = 4.0, settle = 1.0, period = -1.0, cycle_time = 4.0, end_time = 0.0;
-  int grid_points = 0;  // --grid-points: ignored (A_bar comes from the generated header), kept for old command lines
   bool timing = false;  // --timing: the HIL timing mode (timing.hpp) with --drives rotors
   bool timing_step = true;  // --no-step: the exchange alone, without the shipped control step
   int drives = 0, cycles = 1000;
@@ -104,7 +103,7 @@ struct Options {
                "firmware: %s\nusage: firmware --iface vcan0[,vcan1] [--robot paper_3dof|panda] [--split K] [--node-base 1]\n"
                "  [--scenario paper|figure_eight] [--controller osftde] [--model-error E] [--period S]\n"
                "  paper: [--duration S] [--settle S], E = none|inertia_5pct|params_5pct|payload_5pct\n"
-               "  figure_eight: [--cycle-time S] [--end-time S] [--grid-points P], E = none|alternating_10pct\n"
+               "  figure_eight: [--cycle-time S] [--end-time S], E = none|alternating_10pct\n"
                "  [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS]\n"
                "  [--stop-timeout-ms MS] [--compare-inprocess [--tolerance T] [--drive-delay 0|1]]\n"
                "  [--watchdog-ms MS] [--stall-on-sigusr2 MS]\n"
@@ -135,7 +134,6 @@ Options parse(int argc, char** argv) {
     else if (a == "--period") o.period = std::atof(next().c_str());
     else if (a == "--cycle-time") o.cycle_time = std::atof(next().c_str());
     else if (a == "--end-time") o.end_time = std::atof(next().c_str());
-    else if (a == "--grid-points") o.grid_points = std::atoi(next().c_str());
     else if (a == "--timing") o.timing = true;
     else if (a == "--no-step") o.timing_step = false;
     else if (a == "--drive-delay") o.drive_delay = std::atoi(next().c_str());
@@ -171,9 +169,6 @@ Options parse(int argc, char** argv) {
   if (o.period < 0) o.period = o.robot == "panda" ? 2e-3 : 1e-3;
   if (!(o.period >= 1e-4 && o.period <= 1e-2)) usage("--period must be within 0.1..10 ms");
   if (!(o.cycle_time > 0.0) || !(o.end_time >= 0.0)) usage("--cycle-time must be > 0, --end-time >= 0");
-  if (o.grid_points != 0)
-    std::fprintf(stderr, "firmware: --grid-points ignored: A_bar is the generated header's "
-                         "(cmake/panda_nominal_inertia.cmake)\n");
   if (o.stall_on_sigusr2 < 0) usage("--stall-on-sigusr2 must be >= 0");
   return o;
 }

@@ -106,13 +106,13 @@ osftde_add_hil_check(NAME paper_over_can
 # fit one 1 Mbit/s bus at 1 kHz): the first 1.2 s (the 0.5 s hold and a third
 # of the phase-rate ramp, the tool ~8 mm along the path: 601 cycles, ~50 s in
 # the guest, where the two 7-DOF plants, emulator and in-process, dominate),
-# identical to the in-process run through the same joint map. A_bar from a 2-point-per-joint grid (128 postures; the
-# default 3 points take ~19 s of the ASan build's time, more in the guest).
+# identical to the in-process run through the same joint map. A_bar from the
+# generated header (cmake/panda_nominal_inertia.cmake), as host_sim's.
 # The whole path: README, "CAN and HIL".
 osftde_add_hil_check(NAME panda_over_two_buses
                      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scenario_over_can.sh
                              $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
-                             --robot panda --scenario figure_eight --period 0.002 --cycle-time 4 --end-time 1.2 --grid-points 2
+                             --robot panda --scenario figure_eight --period 0.002 --cycle-time 4 --end-time 1.2
                      IFACES vcan0,vcan1 TIMEOUT 300)
 
 # Faults injected by the drive emulator, each with its defined reaction
