@@ -69,6 +69,20 @@ struct Rig {
     return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return refs; });
   }
 };
+// The rig's arm under a second task that kicks a watchdog a monitor may trip.
+struct WatchedRig {
+  Rig rig;
+  hal::Watchdog watchdog;
+  hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, config(watchdog)};
+  static hal::ControlTask<Bus, Osftde>::Config config(hal::Watchdog& w) {
+    hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
+    c.watchdog = &w;
+    return c;
+  }
+  const Vec<double, 3>& cycle(hal::TimeNs now) {
+    return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; });
+  }
+};
 }  // namespace
 
 TEST_GROUP(ControlTask){};
@@ -163,12 +177,11 @@ TEST(ControlTask, NanFromASensorLeadsToSafeStop) {
 // The monitor's latch, checked by hand here (the real thread, a stalled step
 // and the loop: test_stall_monitor.cpp).
 TEST(ControlTask, WatchdogLatchStopsTheTaskAtItsNextCycle) {
-  hal::Watchdog watchdog;
-  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
-  c.watchdog = &watchdog;
-  Rig rig;
-  hal::ControlTask<Bus, Osftde> task(rig.bus, rig.controller, rig.trace, c);
-  auto cycle = [&](hal::TimeNs now) { return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
+  WatchedRig w;
+  hal::Watchdog& watchdog = w.watchdog;
+  Rig& rig = w.rig;
+  hal::ControlTask<Bus, Osftde>& task = w.task;
+  auto cycle = [&](hal::TimeNs now) { return w.cycle(now); };
   hal::StallMonitor monitor(watchdog, 5 * kNsPerMs);  // on its own clock: times given by hand
   CHECK(!monitor.check(0));                           // not armed: no kick yet
   for (int i = 0; i < 3; ++i) cycle(i * kNsPerMs);
@@ -207,12 +220,11 @@ TEST(ControlTask, LostLinkSeenBySupervisionLeadsToSafeStop) {
 // cycle, when the drives' heartbeats have timed out too (HIL check
 // firmware_stall): the stop's reason is the stall, and the mode fault at once.
 TEST(ControlTask, SupervisionObeysTheWatchdogLatchBeforeItJudgesTheLink) {
-  hal::Watchdog watchdog;
-  hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
-  c.watchdog = &watchdog;
-  Rig rig;
-  hal::ControlTask<Bus, Osftde> task(rig.bus, rig.controller, rig.trace, c);
-  auto cycle = [&](hal::TimeNs now) { return task.cycle(now, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }); };
+  WatchedRig w;
+  hal::Watchdog& watchdog = w.watchdog;
+  Rig& rig = w.rig;
+  hal::ControlTask<Bus, Osftde>& task = w.task;
+  auto cycle = [&](hal::TimeNs now) { return w.cycle(now); };
   for (int i = 0; i < 3; ++i) cycle(i * kNsPerMs);
   CHECK(task.mode() == hal::ControlMode::running);
   watchdog.trip();        // the monitor, during the stall
