@@ -7,14 +7,25 @@
 // sensor effects (drive_sensing.hpp: encoder quantisation, velocity from
 // differentiated positions, a drive's velocity filter, position noise). The
 // controller only ever sees measure().
+//
+// Optional contact of the tool point with a plane (contact.hpp; off by
+// default, and then every result is bit for bit the plant without it),
+// entering the dynamics as in the Gauss-principle paper's eq. (34),
+//   u = M q-ddot + C + G + J^T F_C,   i.e.   A q-ddot + b + g + f = Gamma + J_c^T F_env,
+// F_env = -F_C the surface's force on the tool, J_c the contact point's 3 x N
+// Jacobian; and an optional six-axis force/torque sensor at the flange
+// (force_sensing.hpp), read with measure_wrench().
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 
 #include "osftde/controller_common.hpp"
+#include "osftde/sim/contact.hpp"
 #include "osftde/sim/drive_sensing.hpp"
+#include "osftde/sim/force_sensing.hpp"
 #include "osftde/planar_chain.hpp"
 #include "osftde/spatial_chain.hpp"
 
@@ -82,15 +93,25 @@ class RigidBodyPlant {
     int substeps = 10;             // RK4 steps per control period
     FrictionModel<Scalar, N> friction{};
     SensorModel<Scalar, N> sensor{};
+    ContactModel<Scalar> contact{};            // off by default
+    ForceSensorModel<Scalar> force_sensor{};   // off by default
   };
 
-  explicit RigidBodyPlant(const Config& c) : config_(c), sensing_(c.sensor, c.period) {}
+  explicit RigidBodyPlant(const Config& c)
+      : config_(c),
+        sensing_(c.sensor, c.period),
+        contact_error_(validate(c.contact, c.period, c.substeps)),
+        force_sensing_(c.force_sensor, c.period / Scalar(c.substeps)) {}
 
   void reset(const Vec<Scalar, N>& q0, const Vec<Scalar, N>& qd0 = Vec<Scalar, N>::Zero()) {
     q_ = q0;
     qd_ = qd0;
     t_ = Scalar(0);
     sensing_.reset(q0);
+    if (config_.contact.enabled) {
+      anchor_ = contact_state(q_, qd_).point.position;  // touching down here, the spring relaxed
+      force_sensing_.reset(sensor_wrench(q_, qd_));
+    }
   }
 
   const Vec<Scalar, N>& q() const { return q_; }
@@ -107,6 +128,41 @@ class RigidBodyPlant {
   // What the drives report at the current instant.
   JointMeasurement<Scalar, N> measure() { return sensing_.measure(q_, qd_); }
 
+  // What the flange's force/torque sensor reports at the current instant
+  // (invalid when the config has none).
+  WrenchMeasurement<Scalar> measure_wrench() { return force_sensing_.measure(); }
+
+  // Whether the contact can be integrated as configured (contact.hpp
+  // validate(): the sub-step rule). Not ok: step() refuses, the state becomes
+  // NaN (every controller then faults on its measurement), so that a run at
+  // too few sub-steps cannot pass for a result.
+  ContactError contact_error() const { return contact_error_; }
+
+  // The contact at a state: the contact point, its Jacobian, the force.
+  struct ContactState {
+    ContactPoint<Scalar, N> point;
+    ContactForce<Scalar> force;
+  };
+  ContactState contact_state(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) const {
+    Kinematics kin;
+    forward_kinematics(config_.model, q, kin);
+    return contact_state(kin, qd);
+  }
+  // Now (the anchor as it stands).
+  ContactState contact() const { return contact_state(q_, qd_); }
+  // The friction spring's anchor on the plane (contact.hpp).
+  const Vec3<Scalar>& contact_anchor() const { return anchor_; }
+  // Elastic energy stored in the contact now (add it to energy() for the total).
+  Scalar contact_energy() const {
+    if (!config_.contact.enabled) return Scalar(0);
+    return contact_elastic_energy(config_.contact, contact().point.position, anchor_);
+  }
+  // The true wrench the sensor sees (force_sensing.hpp): (R_F^T F_C, r x R_F^T F_C).
+  Vec<Scalar, 6> sensor_wrench(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) const;
+  // The tool point's apparent mass along a unit world direction u at q,
+  // 1 / (u^T J_c A^-1 J_c^T u) (the sub-step rule's m_e).
+  Scalar apparent_mass(const Vec<Scalar, N>& q, const Vec3<Scalar>& u) const;
+
   Scalar energy() const {
     Kinematics kin;
     forward_kinematics(config_.model, q_, kin);
@@ -115,12 +171,23 @@ class RigidBodyPlant {
 
  private:
   Vec<Scalar, N> stick_slip_dynamics(const Mat<Scalar, N, N>& a, const Vec<Scalar, N>& rhs, const Vec<Scalar, N>& qd) const;
+  ContactState contact_state(const Kinematics& kin, const Vec<Scalar, N>& qd) const {
+    ContactState c;
+    c.point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
+    if (!config_.contact.enabled) return c;  // no surface: no force
+    const Vec3<Scalar> v = c.point.jacobian * qd;
+    c.force = contact_force(config_.contact, c.point.position, v, anchor_);
+    return c;
+  }
 
   Config config_;
   Vec<Scalar, N> q_ = Vec<Scalar, N>::Zero();
   Vec<Scalar, N> qd_ = Vec<Scalar, N>::Zero();
   Scalar t_ = Scalar(0);
   DriveSensing<Scalar, N> sensing_;
+  ContactError contact_error_;
+  Vec3<Scalar> anchor_ = Vec3<Scalar>::Zero();  // the friction spring's anchor, held over a sub-step
+  ForceTorqueSensing<Scalar> force_sensing_;
 };
 
 template <typename Model>
@@ -129,9 +196,37 @@ auto RigidBodyPlant<Model>::forward_dynamics(const Vec<Scalar, N>& q, const Vec<
   Kinematics kin;
   forward_kinematics(config_.model, q, kin);
   const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
-  const Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
+  Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
+  if (config_.contact.enabled) {
+    const ContactState c = contact_state(kin, qd);
+    rhs += c.point.jacobian.transpose() * c.force.on_robot;  // J_c^T F_env = -J_c^T F_C (Gauss eq. 34)
+  }
   if (!config_.friction.stick_slip.enabled()) return a.llt().solve(rhs);
   return stick_slip_dynamics(a, rhs, qd);
+}
+
+template <typename Model>
+auto RigidBodyPlant<Model>::sensor_wrench(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) const -> Vec<Scalar, 6> {
+  if (!config_.contact.enabled) return Vec<Scalar, 6>::Zero();
+  Kinematics kin;
+  forward_kinematics(config_.model, q, kin);
+  const FlangeFrame<Scalar, N> flange = flange_frame(config_.model, kin);
+  const ContactPoint<Scalar, N> point = contact_point(flange, config_.contact.tool_offset);
+  const ContactForce<Scalar> f = contact_force(config_.contact, point.position, Vec3<Scalar>(point.jacobian * qd), anchor_);
+  Vec<Scalar, 6> w;
+  const Vec3<Scalar> force = -(flange.rotation.transpose() * f.on_robot);  // f_s = R_F^T F_C, F_C = -F_env
+  w << force, config_.contact.tool_offset.cross(force);                   // m_s = r x f_s
+  return w;
+}
+
+template <typename Model>
+auto RigidBodyPlant<Model>::apparent_mass(const Vec<Scalar, N>& q, const Vec3<Scalar>& u) const -> Scalar {
+  Kinematics kin;
+  forward_kinematics(config_.model, q, kin);
+  const Mat<Scalar, 3, N> j = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset).jacobian;
+  const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
+  const Vec<Scalar, N> jt_u = j.transpose() * u;
+  return Scalar(1) / jt_u.dot(a.llt().solve(jt_u));  // 1 / (u^T J_c A^-1 J_c^T u)
 }
 
 // Karnopp's stick-slip (StickSlipFriction): the stuck set S solved together,
@@ -179,6 +274,12 @@ auto RigidBodyPlant<Model>::stick_slip_dynamics(const Mat<Scalar, N, N>& a, cons
 // RK4 with `substeps` steps per period, the torque held (zero-order hold).
 template <typename Model>
 void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
+  if (contact_error_ != ContactError::ok) {  // refused (contact_error()): no numbers from an unfit integration
+    q_.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    qd_.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    t_ += config_.period;
+    return;
+  }
   const Scalar h = config_.period / Scalar(config_.substeps);
   for (int s = 0; s < config_.substeps; ++s) {
     const Vec<Scalar, N> k1v = forward_dynamics(q_, qd_, tau);
@@ -191,6 +292,13 @@ void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
     const Vec<Scalar, N> k4q = qd_ + h * k3v;
     q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
     qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
+    if (config_.contact.enabled) {  // the sub-step's end: the anchor's return mapping, the sensor's filter
+      Kinematics kin;
+      forward_kinematics(config_.model, q_, kin);
+      const ContactPoint<Scalar, N> point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
+      anchor_ = updated_anchor(config_.contact, point.position, Vec3<Scalar>(point.jacobian * qd_), anchor_);
+      if (config_.force_sensor.enabled) force_sensing_.update(sensor_wrench(q_, qd_));
+    }
   }
   t_ += config_.period;
 }
