@@ -84,6 +84,11 @@ struct JointSample {
   std::array<JointStatus, N> joint{};
   std::uint32_t fault_bits = 0;      // bit i: drive i reports a fault
   bool valid = false;                // every joint valid
+  // The flange's force/torque sensor, sampled with the joints where the bus has
+  // one (step_types.hpp: the wrench the tool exerts ON the environment, in the
+  // sensor's frame). Default invalid: no sensor. The in-process bus fills it
+  // from a plant with a sensor; the CAN path does not carry it yet.
+  WrenchMeasurement<Scalar> wrench{};
 };
 
 // Counters of the cyclic exchange (the CAN interfaces keep their own, CanStats).

@@ -7,6 +7,9 @@
 // overrun pass for the plant too, with the last command held, as real drives
 // hold it.
 //
+// The flange's force/torque sensor, where the plant has one (its Config's
+// force_sensor), is sampled with the joints into JointSample::wrench.
+//
 // Fault injection for tests: drop_samples() makes the drives stop answering
 // (read() returns timeout, the plant keeps the last command for that period);
 // set_fault_bits() makes them report a fault; lose_link() makes them report
@@ -70,9 +73,11 @@ class InProcessBus {
     if (dropping_) {
       ++stats_.timeouts;
       out.valid = false;
+      out.wrench.valid = false;
       return hal::BusResult::timeout;
     }
     out.joints = plant_.measure();
+    out.wrench = plant_.measure_wrench();  // invalid unless the plant has a force/torque sensor
     out.valid = true;
     for (auto& j : out.joint) j = {true, 0, out.stamp};
     return fault_bits_ ? hal::BusResult::fault : hal::BusResult::ok;
