@@ -475,7 +475,8 @@ TEST(Contact, SensorBiasAndNoiseHaveTheConfiguredStatistics) {
   for (int i = 0; i < n; ++i) {
     const WrenchMeasurement<double> w = s.measure();
     Vec<double, 6> x;
-    x << w.force, w.moment;
+    x.head<3>() = w.force;
+    x.tail<3>() = w.moment;
     sum += x;
     sum2 += x.cwiseProduct(x);
   }

@@ -119,8 +119,10 @@ class RigidBodyPlant {
   Scalar time() const { return t_; }
   const Config& config() const { return config_; }
 
-  // q-ddot = A(q)^-1 (Gamma - b - g - f).
-  Vec<Scalar, N> forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const;
+  // q-ddot = A(q)^-1 (Gamma - b - g - f), with a contact + J_c^T F_env.
+  Vec<Scalar, N> forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const {
+    return config_.contact.enabled ? contact_dynamics(q, qd, tau) : free_dynamics(q, qd, tau);
+  }
 
   // Advance one control period with torque tau held constant.
   void step(const Vec<Scalar, N>& tau);
@@ -129,8 +131,9 @@ class RigidBodyPlant {
   JointMeasurement<Scalar, N> measure() { return sensing_.measure(q_, qd_); }
 
   // What the flange's force/torque sensor reports at the current instant
-  // (invalid when the config has none).
-  WrenchMeasurement<Scalar> measure_wrench() { return force_sensing_.measure(); }
+  // (invalid when the config has none). Out of line: the in-process bus calls
+  // it every cycle, and inlined it would change the code around the loop.
+  WrenchMeasurement<Scalar> measure_wrench();
 
   // Whether the contact can be integrated as configured (contact.hpp
   // validate(): the sub-step rule). Not ok: step() refuses, the state becomes
@@ -171,6 +174,16 @@ class RigidBodyPlant {
 
  private:
   Vec<Scalar, N> stick_slip_dynamics(const Mat<Scalar, N, N>& a, const Vec<Scalar, N>& rhs, const Vec<Scalar, N>& qd) const;
+  // Without contact: the plant's code as it was before the contact existed,
+  // so that its results stay the same to the bit (GCC contracts a * b + c
+  // into fused multiply-adds across inlined code: code that only sits beside
+  // the arithmetic can change its rounding, as the README's estimate options
+  // found). The contact's dynamics and step are functions of their own, not
+  // inlined into it.
+  Vec<Scalar, N> free_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const;
+  [[gnu::noinline]] Vec<Scalar, N> contact_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
+                                                    const Vec<Scalar, N>& tau) const;
+  [[gnu::noinline]] void contact_step(const Vec<Scalar, N>& tau);
   ContactState contact_state(const Kinematics& kin, const Vec<Scalar, N>& qd) const {
     ContactState c;
     c.point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
@@ -191,18 +204,33 @@ class RigidBodyPlant {
 };
 
 template <typename Model>
-auto RigidBodyPlant<Model>::forward_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
+auto RigidBodyPlant<Model>::free_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
+                                          const Vec<Scalar, N>& tau) const -> Vec<Scalar, N> {
+  Kinematics kin;
+  forward_kinematics(config_.model, q, kin);
+  const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
+  const Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
+  if (!config_.friction.stick_slip.enabled()) return a.llt().solve(rhs);
+  return stick_slip_dynamics(a, rhs, qd);
+}
+
+// A q-ddot = Gamma - b - g - f + J_c^T F_env, F_env = -F_C (Gauss eq. 34), the anchor held.
+template <typename Model>
+auto RigidBodyPlant<Model>::contact_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                                              const Vec<Scalar, N>& tau) const -> Vec<Scalar, N> {
   Kinematics kin;
   forward_kinematics(config_.model, q, kin);
   const Mat<Scalar, N, N> a = mass_matrix(config_.model, kin);
-  Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd);
-  if (config_.contact.enabled) {
-    const ContactState c = contact_state(kin, qd);
-    rhs += c.point.jacobian.transpose() * c.force.on_robot;  // J_c^T F_env = -J_c^T F_C (Gauss eq. 34)
-  }
+  const ContactState c = contact_state(kin, qd);
+  const Vec<Scalar, N> rhs = tau - nonlinear_effects(config_.model, kin, qd) - config_.friction.torque(qd) +
+                             c.point.jacobian.transpose() * c.force.on_robot;
   if (!config_.friction.stick_slip.enabled()) return a.llt().solve(rhs);
   return stick_slip_dynamics(a, rhs, qd);
+}
+
+template <typename Model>
+auto RigidBodyPlant<Model>::measure_wrench() -> WrenchMeasurement<Scalar> {
+  return force_sensing_.measure();
 }
 
 template <typename Model>
@@ -215,7 +243,8 @@ auto RigidBodyPlant<Model>::sensor_wrench(const Vec<Scalar, N>& q, const Vec<Sca
   const ContactForce<Scalar> f = contact_force(config_.contact, point.position, Vec3<Scalar>(point.jacobian * qd), anchor_);
   Vec<Scalar, 6> w;
   const Vec3<Scalar> force = -(flange.rotation.transpose() * f.on_robot);  // f_s = R_F^T F_C, F_C = -F_env
-  w << force, config_.contact.tool_offset.cross(force);                   // m_s = r x f_s
+  w.template head<3>() = force;                                           // (fixed-size blocks: GCC 12's
+  w.template tail<3>() = config_.contact.tool_offset.cross(force);         //  -Warray-bounds on a comma init) m_s = r x f_s
   return w;
 }
 
@@ -274,6 +303,30 @@ auto RigidBodyPlant<Model>::stick_slip_dynamics(const Mat<Scalar, N, N>& a, cons
 // RK4 with `substeps` steps per period, the torque held (zero-order hold).
 template <typename Model>
 void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
+  if (config_.contact.enabled) {
+    contact_step(tau);
+    return;
+  }
+  const Scalar h = config_.period / Scalar(config_.substeps);
+  for (int s = 0; s < config_.substeps; ++s) {
+    const Vec<Scalar, N> k1v = free_dynamics(q_, qd_, tau);
+    const Vec<Scalar, N> k1q = qd_;
+    const Vec<Scalar, N> k2v = free_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
+    const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
+    const Vec<Scalar, N> k3v = free_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
+    const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
+    const Vec<Scalar, N> k4v = free_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
+    const Vec<Scalar, N> k4q = qd_ + h * k3v;
+    q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
+    qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
+  }
+  t_ += config_.period;
+}
+
+// The same RK4 with the contact's dynamics, and after each sub-step the
+// anchor's return mapping and the sensor's filter.
+template <typename Model>
+void RigidBodyPlant<Model>::contact_step(const Vec<Scalar, N>& tau) {
   if (contact_error_ != ContactError::ok) {  // refused (contact_error()): no numbers from an unfit integration
     q_.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
     qd_.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
@@ -282,17 +335,17 @@ void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
   }
   const Scalar h = config_.period / Scalar(config_.substeps);
   for (int s = 0; s < config_.substeps; ++s) {
-    const Vec<Scalar, N> k1v = forward_dynamics(q_, qd_, tau);
+    const Vec<Scalar, N> k1v = contact_dynamics(q_, qd_, tau);
     const Vec<Scalar, N> k1q = qd_;
-    const Vec<Scalar, N> k2v = forward_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
+    const Vec<Scalar, N> k2v = contact_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
     const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
-    const Vec<Scalar, N> k3v = forward_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
+    const Vec<Scalar, N> k3v = contact_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
     const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
-    const Vec<Scalar, N> k4v = forward_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
+    const Vec<Scalar, N> k4v = contact_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
     const Vec<Scalar, N> k4q = qd_ + h * k3v;
     q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
     qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
-    if (config_.contact.enabled) {  // the sub-step's end: the anchor's return mapping, the sensor's filter
+    {  // the sub-step's end
       Kinematics kin;
       forward_kinematics(config_.model, q_, kin);
       const ContactPoint<Scalar, N> point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
