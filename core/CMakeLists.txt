@@ -4,7 +4,8 @@
 # the controller headers declare them `extern template`, so tests, scenarios
 # and benchmarks do not instantiate them again (each one costs a minute or more
 # of compile time under the sanitizers).
-add_library(osftde_core STATIC src/instances_osftde.cpp src/instances_osf.cpp src/instances_gauss.cpp)
+add_library(osftde_core STATIC src/instances_osftde.cpp src/instances_osf.cpp src/instances_gauss.cpp
+            src/instances_overactuated.cpp)
 add_library(osftde::core ALIAS osftde_core)
 target_include_directories(osftde_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(osftde_core PUBLIC Eigen3::Eigen)

@@ -118,6 +118,33 @@
 // error at a 10 deg swing. Note the sign: the paper prints
 // x-ddot_bias = x-ddot_i|prev(i) - x-ddot_i, but only the opposite sign makes
 // (11) and (17) give x-ddot_i = x**_i, which the unit tests check.
+//
+// Contact (Sec. II-C; osftde/interaction.hpp): each task's x**_i is chosen by
+// Config::interaction: position (21) (the default, the step above bit for
+// bit), impedance (20) or implicit force (24)-(25); hybrid is not an OSFTDE
+// mode (a Config asking for it latches fault_invalid_model). step(m, refs,
+// since, wrench) takes the measured wrench. What each mode reads:
+//   impedance       x_id, x-dot_id, x-ddot_id, Lambda_id, B_id, K_id, and F_ei measured
+//   implicit_force  x-dot_id, x-ddot_id, Lambda_id, B_id, F_eid, and F_ei measured
+// Both laws, as the paper writes them, contain the measured F_ei: the paper
+// does not say F_ei may be left out. Its TDE does not need the contact
+// force to cancel it: the environment's push -F_e is part of H (the robot's
+// equation (2) with contact is A q-ddot + H = Gamma, H holding J^T F_e), so
+// (15) estimates it with the rest and the closed loop is x-ddot_i = x**_i
+// whatever the contact force is (perfect TDE). Then:
+//   - with F_ei measured, x-ddot_i = x**_i of (20) is exactly the target
+//     impedance (19) (test: ContactControllers OsftdeImpedanceAchievesEq19);
+//     no J^T F_e feedforward is added (the TDE already has it; adding it would
+//     count it twice). The same for (24): Lambda_id (x-ddot_id - x-ddot_i) +
+//     B_id (x-dot_id - x-dot_i) = F_ei - F_eid.
+//   - `sensed` false (no sensor: F_ei = 0 in (20), (24)): the TDE rejects the
+//     contact force as a disturbance, so the closed loop is the position law
+//     (21) (impedance) or Lambda_id (x-ddot_id - x-ddot_i) + B_id (..) = -F_eid
+//     (implicit force): no compliance, and against a stiff surface nothing in
+//     the loop sees the force. Whether "the TDE absorbs the contact force" is
+//     a useful promise is the scenario's question; what the law is, is this.
+// An invalid or non-finite wrench where a task reads one latches
+// fault_invalid_measurement, zero torque (the history is dropped).
 #pragma once
 
 #include <cmath>
@@ -125,6 +152,7 @@
 #include <type_traits>
 
 #include "osftde/controller_common.hpp"
+#include "osftde/interaction.hpp"
 #include "osftde/nominal_inertia_table.hpp"
 #include "osftde/task_stack.hpp"
 
@@ -167,6 +195,8 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     // head of this file). false keeps the old A_bar's estimate, the
     // inconsistency it removes: for comparison in the tests only.
     bool schedule_recompute_estimate = true;
+    TaskInteractions<Scalar, Tasks...> interaction{};  // per task: position (default), impedance, implicit force
+    SensorMount<Scalar> sensor{};                      // the force/torque sensor in the tool frame
   };
 
   // A_bar itself (for the posture behaviour) is recovered from A_bar^-1 here,
@@ -180,7 +210,9 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
         nominal_inertia_valid_(config.schedule ? valid_schedule(*config.schedule)
                                                : valid_nominal_inertia_inverse(config.nominal_inertia_inverse,
                                                                                nominal_inertia_)),
-        estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)) {
+        estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)),
+        interaction_valid_(interactions_valid<Scalar, Tasks...>(config.interaction, /*hybrid_allowed=*/false)),
+        reads_wrench_(interactions_read_wrench<Scalar, Tasks...>(config.interaction)) {
     prepare_task_context(config_.kinematics, stack_.context);
   }
 
@@ -211,7 +243,12 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   // As the loop saw it: `since` says how long ago the last step's sample was
   // and what torque the drives applied meanwhile.
   StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs,
-                             const StepInterval<Scalar, N>& since);
+                             const StepInterval<Scalar, N>& since) {
+    return step(m, refs, since, WrenchMeasurement<Scalar>{});
+  }
+  // With the force/torque sensor's reading (read only by the tasks whose mode needs it).
+  StepOutput<Scalar, N> step(const JointMeasurement<Scalar, N>& m, const References& refs,
+                             const StepInterval<Scalar, N>& since, const WrenchMeasurement<Scalar>& wrench);
 
  private:
   // Finite, symmetric to 1e-9 of its largest entry (1e-4 in float), and
@@ -365,19 +402,27 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   bool have_estimate_ = false;                                          // Q's states hold the last step's estimate
   int cell_ = -1;                                                       // the schedule's cell in use
   long switches_ = 0;
+  bool interaction_valid_;                                              // Config::interaction is usable
+  bool reads_wrench_;                                                   // some task reads the measured wrench
 };
 
 // Defined out of the class (not inline), so that the configurations compiled
 // once in core/src/instances_*.cpp are not instantiated again where used.
 template <typename Model, typename... Tasks>
 auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs,
-                                             const StepInterval<Scalar, N>& since) -> StepOutput<Scalar, N> {
+                                             const StepInterval<Scalar, N>& since,
+                                             const WrenchMeasurement<Scalar>& wrench) -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
-  if (!nominal_inertia_valid_) {
+  if (!nominal_inertia_valid_ || !interaction_valid_) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }
   if (!this->admit(m, refs, out)) {
+    have_history_ = false;
+    return out;
+  }
+  if (reads_wrench_ && !wrench_usable(wrench)) {
+    guard_.trip(StepStatus::fault_invalid_measurement, out);
     have_history_ = false;
     return out;
   }
@@ -386,6 +431,8 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
   update_task_context(config_.kinematics, m.q, m.qd, /*with_jdot_qdot=*/false, stack_.context);
   stack_.load_jacobians();
   stack_.hierarchy.update(nominal_inertia_inverse_);
+  const BaseWrench<Scalar> base_wrench =
+      reads_wrench_ ? wrench_at_task_point(stack_.context, config_.sensor, wrench) : BaseWrench<Scalar>{};
 
   // The interval since the last sample: k L. An interval the estimate cannot
   // bridge (or a malformed one) drops the history: this step starts afresh.
@@ -432,8 +479,14 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     constexpr int M = Task::dim;
     auto& mem = std::get<I>(memory_);
 
-    const Vec<Scalar, M> x_star = task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
-                                                                    std::get<I>(config_.gains), m.qd);  // (21)
+    const auto& ia = std::get<I>(config_.interaction);
+    const Vec<Scalar, M> x_star =
+        ia.mode == TaskMode::position
+            ? task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
+                                                std::get<I>(config_.gains), m.qd)  // (21)
+            : interaction_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
+                                                       std::get<I>(config_.gains), ia,
+                                                       measured_task_force<Task>(ia, base_wrench), m.qd);  // (20), (24)
     Vec<Scalar, M> a = x_star - level.jacobian * higher_priority_acceleration;  // x** - x-ddot_bias (18)
     Vec<Scalar, M> force;
     if (have_history_) {
