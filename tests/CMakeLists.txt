@@ -75,7 +75,7 @@ osftde_add_test_suite(unit_tests LABEL unit
   SOURCES unit/test_kinematics.cpp unit/test_dynamics.cpp unit/test_hierarchy.cpp unit/test_linalg.cpp
           unit/test_reference.cpp unit/test_spatial.cpp unit/test_gauss.cpp unit/test_gauss_closed_forms.cpp
           unit/test_gauss_controllers.cpp unit/test_flop_count.cpp
-          unit/test_controllers.cpp
+          unit/test_controllers.cpp unit/test_contact_controllers.cpp
           unit/test_no_allocation.cpp unit/test_nominal_inertia.cpp unit/test_schedule.cpp
           unit/test_urdf.cpp unit/test_urdf_generated.cpp unit/panda_instances.cpp ${urdf_generated_headers}
   LIBS osftde::sim osftde::generated osftde::urdf osftde::core_float)

@@ -6,8 +6,11 @@
 #include <Eigen/LU>
 
 #include "alloc_counter.hpp"
+#include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osf.hpp"
 #include "osftde/controllers/osftde.hpp"
+#include "osftde/controllers/overactuated.hpp"
+#include "osftde/models/panda.hpp"
 #include "osftde/controllers/pseudo_inverse.hpp"
 #include "osftde/nominal_inertia_table.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp"
@@ -163,4 +166,68 @@ TEST(NoAllocation, OsftdeWithAScheduledNominalInertiaDoesNotAllocate) {
   }
   CHECK_EQUAL(0u, count.count());
   LONGS_EQUAL(99, osftde.schedule_switches());
+}
+
+// The contact controllers (issue 14): the steps that take the wrench, and the
+// overactuated law, under the same two checks.
+TEST(NoAllocation, ContactControllersDoNotAllocate) {
+  using Panda = SpatialChain<double, 7>;
+  using Gauss = GaussController<Panda, ToolPositionTask>;
+  using Osftde = OsftdeController<Panda, ToolPositionTask>;
+  JointMeasurement<double, 7> m;
+  m.q << 0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.7;
+  m.qd.setConstant(0.1);
+  WrenchMeasurement<double> w;
+  w.force = Vec<double, 3>(1.0, -2.0, -10.0);
+  w.moment = Vec<double, 3>(0.1, 0.0, -0.2);
+  w.valid = true;
+  Gauss::References refs;
+  std::get<0>(refs).position = Vec<double, 3>(0.4, 0.0, 0.4);
+
+  Gauss::Config gc;
+  gc.model = models::panda<double>();
+  set_gains(gc.gains);
+  std::get<0>(gc.interaction).mode = TaskMode::impedance;
+  std::get<0>(gc.interaction).impedance.damping = Mat<double, 3, 3>::Identity() * 20.0;
+  std::get<0>(gc.interaction).impedance.stiffness = Mat<double, 3, 3>::Identity() * 100.0;
+  Gauss impedance(gc);
+  std::get<0>(gc.interaction).mode = TaskMode::hybrid;
+  std::get<0>(gc.interaction).constraint_normal = Vec<double, 3>(0, 0, -1);
+  std::get<0>(gc.interaction).normal_force = 10.0;
+  Gauss hybrid(gc);
+
+  Osftde::Config oc;
+  oc.kinematics = models::panda<double>();
+  oc.nominal_inertia_inverse = Mat<double, 7, 7>::Identity() * 2.0;
+  set_gains(oc.gains);
+  std::get<0>(oc.interaction) = std::get<0>(gc.interaction);
+  std::get<0>(oc.interaction).mode = TaskMode::implicit_force;
+  Osftde implicit_force(oc);
+
+  using Over = OveractuatedController<PlanarChain<double, 2>, 4>;
+  Over::Config vc;
+  vc.model = uniform_rod_chain<double, 2>(0.5, 1.0);
+  vc.actuation << -0.04, 0.04, 0, 0, 0, 0, -0.04, 0.04;
+  vc.gains.kp.setConstant(100.0);
+  vc.gains.kv.setConstant(20.0);
+  Over over(vc);
+  JointMeasurement<double, 2> m2;
+  m2.q = Vec<double, 2>(0.3, 0.6);
+  TaskReference<double, 2> r2;
+  r2.position = Vec<double, 2>(0.5, 0.5);
+
+  test::CountAllocations count;
+  {
+    EigenMallocForbidden guard;
+    for (int i = 0; i < 100; ++i) {
+      JointMeasurement<double, 7> mi = m;
+      mi.qd *= 1.0 + 0.001 * i;
+      (void)impedance.step(mi, refs, w);
+      (void)hybrid.step(mi, refs, w);
+      (void)implicit_force.step(mi, refs, StepInterval<double, 7>{}, w);
+      (void)over.step(m2, r2);
+    }
+  }
+  CHECK_EQUAL(0u, count.count());
+  CHECK_FALSE(impedance.faulted() || hybrid.faulted() || implicit_force.faulted() || over.faulted());
 }
