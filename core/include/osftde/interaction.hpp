@@ -119,19 +119,23 @@ Vec<Scalar, Task::dim> task_interaction_force(const BaseWrench<Scalar>& w) {
 // (hybrid_allowed), on the tool position, with a unit normal (to 1e-6).
 template <typename Task, typename Scalar, int M>
 bool task_interaction_valid(const TaskInteraction<Scalar, M>& ia, bool hybrid_allowed) {
-  if (ia.mode == TaskMode::position) return true;
-  if (!task_takes_wrench<Task>) return false;
-  if (ia.mode == TaskMode::hybrid) {
-    if (!hybrid_allowed || !std::is_same_v<Task, ToolPositionTask>) return false;
-    if (!all_finite(ia.constraint_normal) || !std::isfinite(static_cast<double>(ia.normal_force))) return false;
-    return std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6;
+  if constexpr (!task_takes_wrench<Task>) {
+    (void)hybrid_allowed;
+    return ia.mode == TaskMode::position;  // (nothing else compiled for such a task: build time)
+  } else {
+    if (ia.mode == TaskMode::position) return true;
+    if (ia.mode == TaskMode::hybrid) {
+      if (!hybrid_allowed || !std::is_same_v<Task, ToolPositionTask>) return false;
+      if (!all_finite(ia.constraint_normal) || !std::isfinite(static_cast<double>(ia.normal_force))) return false;
+      return std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6;
+    }
+    const auto& z = ia.impedance;
+    if (!all_finite(z.inertia) || !all_finite(z.damping) || !all_finite(z.stiffness) || !all_finite(ia.desired_force))
+      return false;
+    if (!z.inertia.isApprox(z.inertia.transpose())) return false;
+    Eigen::LLT<Mat<Scalar, M, M>> llt(z.inertia);
+    return llt.info() == Eigen::Success;
   }
-  const auto& z = ia.impedance;
-  if (!all_finite(z.inertia) || !all_finite(z.damping) || !all_finite(z.stiffness) || !all_finite(ia.desired_force))
-    return false;
-  if (!z.inertia.isApprox(z.inertia.transpose())) return false;
-  Eigen::LLT<Mat<Scalar, M, M>> llt(z.inertia);
-  return llt.info() == Eigen::Success;
 }
 
 template <typename Scalar, typename... Tasks>
@@ -167,24 +171,32 @@ Vec<Scalar, Task::dim> interaction_reference_acceleration(const Context& ctx, co
                                                           const Vec<Scalar, Task::dim>& interaction_force,
                                                           const Vec<Scalar, N>& qd) {
   constexpr int M = Task::dim;
-  if (ia.mode == TaskMode::position) return task_reference_acceleration<Task>(ctx, jacobian, ref, gains, qd);  // (21)
-  Vec<Scalar, M> e, xd, ed;
-  task_errors<Task>(ctx, jacobian, ref, qd, e, xd, ed);
-  switch (ia.mode) {
-    case TaskMode::impedance:
-      return impedance_reference_acceleration(ia.impedance, ref.acceleration, ed, e, interaction_force);  // (20)
-    case TaskMode::implicit_force:
-      return implicit_force_reference_acceleration(ia.impedance, ref.acceleration, ed, ia.desired_force,
-                                                   interaction_force);  // (24)
-    case TaskMode::hybrid: {
-      // Motion in the plane: (21) projected on it, (I - n n^T) x**. The normal
-      // row then reads n^T J q-ddot = -n^T J-dot q-dot, the constraint (43).
-      const Vec<Scalar, M> x_star = position_reference_acceleration(gains, ref.acceleration, ed, e);  // (21)
-      return x_star - ia.constraint_normal * ia.constraint_normal.dot(x_star);
+  // A task that takes no wrench has only the position mode (task_interaction_valid): the
+  // other laws are not compiled for it (build time).
+  if constexpr (!task_takes_wrench<Task>) {
+    (void)ia;
+    (void)interaction_force;
+    return task_reference_acceleration<Task>(ctx, jacobian, ref, gains, qd);  // (21)
+  } else {
+    if (ia.mode == TaskMode::position) return task_reference_acceleration<Task>(ctx, jacobian, ref, gains, qd);  // (21)
+    Vec<Scalar, M> e, xd, ed;
+    task_errors<Task>(ctx, jacobian, ref, qd, e, xd, ed);
+    switch (ia.mode) {
+      case TaskMode::impedance:
+        return impedance_reference_acceleration(ia.impedance, ref.acceleration, ed, e, interaction_force);  // (20)
+      case TaskMode::implicit_force:
+        return implicit_force_reference_acceleration(ia.impedance, ref.acceleration, ed, ia.desired_force,
+                                                     interaction_force);  // (24)
+      case TaskMode::hybrid: {
+        // Motion in the plane: (21) projected on it, (I - n n^T) x**. The normal
+        // row then reads n^T J q-ddot = -n^T J-dot q-dot, the constraint (43).
+        const Vec<Scalar, M> x_star = position_reference_acceleration(gains, ref.acceleration, ed, e);  // (21)
+        return x_star - ia.constraint_normal * ia.constraint_normal.dot(x_star);
+      }
+      case TaskMode::position: break;
     }
-    case TaskMode::position: break;
+    return position_reference_acceleration(gains, ref.acceleration, ed, e);
   }
-  return position_reference_acceleration(gains, ref.acceleration, ed, e);
 }
 
 }  // namespace osftde

@@ -481,7 +481,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
 
     const auto& ia = std::get<I>(config_.interaction);
     const Vec<Scalar, M> x_star =
-        ia.mode == TaskMode::position
+        !task_takes_wrench<Task> || ia.mode == TaskMode::position
             ? task_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
                                                 std::get<I>(config_.gains), m.qd)  // (21)
             : interaction_reference_acceleration<Task>(stack_.context, level.jacobian, std::get<I>(refs),
