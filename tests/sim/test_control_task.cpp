@@ -236,6 +236,53 @@ TEST(ControlTask, SupervisionObeysTheWatchdogLatchBeforeItJudgesTheLink) {
   CHECK(task.stop_reason() == hal::SafeStopReason::watchdog);
 }
 
+// Wraps the rig's controller and keeps the wrench each step was given: the
+// task passes the sample's wrench to a controller whose step takes one.
+struct WrenchRecorder {
+  using Scalar = double;
+  static constexpr int N = 3;
+  using References = Osftde::References;
+  static constexpr bool kTakesStepInterval = true;
+  Osftde& inner;
+  WrenchMeasurement<double> last{};
+  int steps = 0;
+  StepOutput<double, 3> step(const JointMeasurement<double, 3>& m, const References& refs,
+                             const StepInterval<double, 3>& since, const WrenchMeasurement<double>& wrench) {
+    last = wrench;
+    ++steps;
+    return inner.step(m, refs, since, wrench);
+  }
+  void reset() { inner.reset(); }
+};
+
+TEST(ControlTask, TheSamplesWrenchReachesAControllerThatTakesOne) {
+  Rig rig;  // its plant has no force/torque sensor
+  Plant::Config pc = Rig::make_plant_config(rig.arm);
+  pc.force_sensor.enabled = true;
+  pc.force_sensor.bias << 1.5, -2.0, 0.25, 0.0, 0.0, 0.125;  // no contact, no noise, no filter: the reading is the bias
+  Plant plant(pc);
+  plant.reset(kQ0);
+  Bus bus(plant);
+  WrenchRecorder sensed{rig.controller}, bare{rig.controller};
+  hal::ControlTask<Bus, WrenchRecorder>::Config tc;
+  tc.envelope = test::paper_arm_wide_envelope();
+  hal::ControlTask<Bus, WrenchRecorder> with_sensor(bus, sensed, rig.trace, tc);
+  hal::ControlTask<Bus, WrenchRecorder> without(rig.bus, bare, rig.trace, tc);
+  auto refs = [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; };
+  for (int i = 0; i < 3; ++i) with_sensor.cycle(i * kNsPerMs, refs);
+  CHECK_EQUAL(3, sensed.steps);
+  CHECK(sensed.last.valid);
+  CHECK(sensed.last.force == Vec3<double>(1.5, -2.0, 0.25));
+  CHECK(sensed.last.moment == Vec3<double>(0.0, 0.0, 0.125));
+  for (int i = 0; i < 3; ++i) without.cycle(i * kNsPerMs, refs);
+  CHECK_EQUAL(3, bare.steps);
+  CHECK_FALSE(bare.last.valid);  // no sensor: invalid, never a stale or made-up reading
+  static_assert(hal::StepTakesWrench<void, WrenchRecorder, JointMeasurement<double, 3>, Osftde::References,
+                                     StepInterval<double, 3>, WrenchMeasurement<double>>::value);
+  static_assert(!hal::StepTakesWrench<void, WrenchRecorder, JointMeasurement<double, 3>, Osftde::References,
+                                      WrenchMeasurement<double>>::value);
+}
+
 TEST(ControlTask, WholeLoopDoesNotAllocate) {
   // Loop + control task + controller + in-process bus + plant, 200 ticks.
   Rig rig;

@@ -28,6 +28,8 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 
 #include "osftde/step_types.hpp"
 #include "osftde/hal/actuator_bus.hpp"
@@ -121,6 +123,16 @@ constexpr DriveRequest reaction_to(SafeStopReason r) {
 // max_missed_samples end the run): the last torque again, as a drive holds its
 // last set point when no new one comes, or zero (the arm sags meanwhile).
 enum class MissedSampleTorque : std::uint8_t { hold_last = 0, zero };
+
+// Whether a controller's step takes the force/torque sensor's reading
+// (the contact modes of GaussController and OsftdeController): the task
+// then passes the sample's wrench, as the bus delivered it (invalid without a
+// sensor; a controller whose tasks read none ignores it).
+template <typename, typename Controller, typename... Args>
+struct StepTakesWrench : std::false_type {};
+template <typename Controller, typename... Args>
+struct StepTakesWrench<std::void_t<decltype(std::declval<Controller&>().step(std::declval<const Args&>()...))>,
+                       Controller, Args...> : std::true_type {};
 
 template <typename Bus, typename Controller>
 class ControlTask {
@@ -330,7 +342,15 @@ class ControlTask {
       held_periods_ = Scalar(0);
       stepped_ = true;
       last_step_stamp_ = sample.stamp;
-      return controller_.step(sample.joints, refs, since);
+      if constexpr (StepTakesWrench<void, Controller, JointMeasurement<Scalar, N>, Refs, StepInterval<Scalar, N>,
+                                    WrenchMeasurement<Scalar>>::value) {
+        return controller_.step(sample.joints, refs, since, sample.wrench);
+      } else {
+        return controller_.step(sample.joints, refs, since);
+      }
+    } else if constexpr (StepTakesWrench<void, Controller, JointMeasurement<Scalar, N>, Refs,
+                                         WrenchMeasurement<Scalar>>::value) {
+      return controller_.step(sample.joints, refs, sample.wrench);
     } else {
       return controller_.step(sample.joints, refs);
     }
