@@ -174,12 +174,13 @@ class RigidBodyPlant {
 
  private:
   Vec<Scalar, N> stick_slip_dynamics(const Mat<Scalar, N, N>& a, const Vec<Scalar, N>& rhs, const Vec<Scalar, N>& qd) const;
-  // Without contact: the plant's code as it was before the contact existed,
-  // so that its results stay the same to the bit (GCC contracts a * b + c
-  // into fused multiply-adds across inlined code: code that only sits beside
-  // the arithmetic can change its rounding, as the README's estimate options
-  // found). The contact's dynamics and step are functions of their own, not
-  // inlined into it.
+  // One RK4 sub-step of length h, the torque held: q-ddot = dynamics(q, q-dot).
+  template <typename Dynamics>
+  void rk4_substep(Scalar h, const Dynamics& dynamics);
+  // Without contact, the dynamics as before the contact existed; the
+  // contact's dynamics and step are functions of their own, not inlined into
+  // it (GCC contracts a * b + c into fused multiply-adds across inlined code;
+  // the Gauss part of the main job still moved by round-off, README "Contact").
   Vec<Scalar, N> free_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const;
   [[gnu::noinline]] Vec<Scalar, N> contact_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                                                     const Vec<Scalar, N>& tau) const;
@@ -308,19 +309,24 @@ void RigidBodyPlant<Model>::step(const Vec<Scalar, N>& tau) {
     return;
   }
   const Scalar h = config_.period / Scalar(config_.substeps);
-  for (int s = 0; s < config_.substeps; ++s) {
-    const Vec<Scalar, N> k1v = free_dynamics(q_, qd_, tau);
-    const Vec<Scalar, N> k1q = qd_;
-    const Vec<Scalar, N> k2v = free_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
-    const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
-    const Vec<Scalar, N> k3v = free_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
-    const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
-    const Vec<Scalar, N> k4v = free_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
-    const Vec<Scalar, N> k4q = qd_ + h * k3v;
-    q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
-    qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
-  }
+  const auto dynamics = [&](const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) { return free_dynamics(q, qd, tau); };
+  for (int s = 0; s < config_.substeps; ++s) rk4_substep(h, dynamics);
   t_ += config_.period;
+}
+
+template <typename Model>
+template <typename Dynamics>
+void RigidBodyPlant<Model>::rk4_substep(Scalar h, const Dynamics& dynamics) {
+  const Vec<Scalar, N> k1v = dynamics(q_, qd_);
+  const Vec<Scalar, N> k1q = qd_;
+  const Vec<Scalar, N> k2v = dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v);
+  const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
+  const Vec<Scalar, N> k3v = dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v);
+  const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
+  const Vec<Scalar, N> k4v = dynamics(q_ + h * k3q, qd_ + h * k3v);
+  const Vec<Scalar, N> k4q = qd_ + h * k3v;
+  q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
+  qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
 }
 
 // The same RK4 with the contact's dynamics, and after each sub-step the
@@ -334,17 +340,9 @@ void RigidBodyPlant<Model>::contact_step(const Vec<Scalar, N>& tau) {
     return;
   }
   const Scalar h = config_.period / Scalar(config_.substeps);
+  const auto dynamics = [&](const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd) { return contact_dynamics(q, qd, tau); };
   for (int s = 0; s < config_.substeps; ++s) {
-    const Vec<Scalar, N> k1v = contact_dynamics(q_, qd_, tau);
-    const Vec<Scalar, N> k1q = qd_;
-    const Vec<Scalar, N> k2v = contact_dynamics(q_ + Scalar(0.5) * h * k1q, qd_ + Scalar(0.5) * h * k1v, tau);
-    const Vec<Scalar, N> k2q = qd_ + Scalar(0.5) * h * k1v;
-    const Vec<Scalar, N> k3v = contact_dynamics(q_ + Scalar(0.5) * h * k2q, qd_ + Scalar(0.5) * h * k2v, tau);
-    const Vec<Scalar, N> k3q = qd_ + Scalar(0.5) * h * k2v;
-    const Vec<Scalar, N> k4v = contact_dynamics(q_ + h * k3q, qd_ + h * k3v, tau);
-    const Vec<Scalar, N> k4q = qd_ + h * k3v;
-    q_ += h / Scalar(6) * (k1q + Scalar(2) * k2q + Scalar(2) * k3q + k4q);
-    qd_ += h / Scalar(6) * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
+    rk4_substep(h, dynamics);
     {  // the sub-step's end
       Kinematics kin;
       forward_kinematics(config_.model, q_, kin);
