@@ -179,8 +179,9 @@ class RigidBodyPlant {
   void rk4_substep(Scalar h, const Dynamics& dynamics);
   // Without contact, the dynamics as before the contact existed; the
   // contact's dynamics and step are functions of their own, not inlined into
-  // it (GCC contracts a * b + c into fused multiply-adds across inlined code;
-  // the Gauss part of the main job still moved by round-off, README "Contact").
+  // it (GCC contracts a * b + c into fused multiply-adds across inlined code:
+  // with the contact off the main job's outputs stay the same to the bit,
+  // README "Contact").
   Vec<Scalar, N> free_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd, const Vec<Scalar, N>& tau) const;
   [[gnu::noinline]] Vec<Scalar, N> contact_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                                                     const Vec<Scalar, N>& tau) const;
