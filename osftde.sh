@@ -54,6 +54,7 @@ case "${1:-}" in
     # Debian's interpreter: it sees python3-matplotlib (a python3 earlier on PATH may not).
     /usr/bin/python3 sim/scripts/plot_paper_table1.py results
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
+    /usr/bin/python3 sim/scripts/plot_contact.py results
     ;;
   test)
     ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}" "${PKGS_TARGET[@]}"

@@ -1,4 +1,5 @@
 #include "osftde/sim/gauss_scenario.hpp"
+#include "osftde/sim/csv.hpp"
 #include "osftde/sim/gauss_loop_parts.hpp"
 
 #include <algorithm>
@@ -182,6 +183,17 @@ PandaOsftde gauss_osftde(const GaussCaseModels& models, const GaussScenarioOptio
   return Osftde(c);
 }
 
+PandaGauss::Config gauss_controller_config(const GaussCaseModels& models, const GaussScenarioOptions& o,
+                                           GaussMetric metric) {
+  PandaGauss::Config c;
+  c.model = models.controller;
+  c.metric = metric;
+  std::get<0>(c.gains) = task_gains(o);
+  c.posture = posture(o);
+  c.torque_limit = o.torque_limit;
+  return c;
+}
+
 hal::SafetyEnvelope<double, 7> gauss_envelope(const GaussScenarioOptions& o) {
   hal::SafetyEnvelope<double, 7> e;
   e.limit = o.torque_limit;
@@ -272,11 +284,14 @@ std::vector<std::string> GaussCaseResult::columns() {
   return c;
 }
 
-void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<double, 3>& xdd) const {
+void ramped_phase(double t, double omega, double settle, double ramp, double& theta, double& theta_d,
+                  double& theta_dd) {
   // theta' = omega r((t - settle) / ramp), so theta = omega ramp R(s) during the
   // ramp and omega (t - settle - ramp / 2) after it.
   const double tau = t - settle;
-  double theta = 0.0, theta_d = 0.0, theta_dd = 0.0;
+  theta = 0.0;
+  theta_d = 0.0;
+  theta_dd = 0.0;
   if (tau > 0.0) {
     double r, r_integral, r_dot;
     quintic_ramp(tau / ramp, r, r_integral, r_dot);
@@ -289,6 +304,11 @@ void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<do
       theta_d = omega;
     }
   }
+}
+
+void FigureEight::sample(double t, Vec<double, 3>& x, Vec<double, 3>& xd, Vec<double, 3>& xdd) const {
+  double theta, theta_d, theta_dd;
+  ramped_phase(t, omega, settle, ramp, theta, theta_d, theta_dd);
   const double s = std::sin(theta), c = std::cos(theta);
   const double s2 = std::sin(2.0 * theta), c2 = std::cos(2.0 * theta);
   // z = h sin(theta), y = (w / 2) sin(2 theta)
@@ -321,15 +341,11 @@ GaussCaseResult run_gauss_case(GaussScenarioController which, GaussModelError er
     Osftde controller = gauss_osftde(models, o, nominal);
     run_through_loop(controller, models, o, eight, end_time, score_from, &nominal, keep_rows, res);
   } else {
-    Gauss::Config c;
-    c.model = models.controller;
-    c.metric = which == GaussScenarioController::gauss_m2   ? GaussMetric::inverse_inertia_squared
-               : which == GaussScenarioController::gauss_m1 ? GaussMetric::inverse_inertia
-                                                            : GaussMetric::identity;
-    std::get<0>(c.gains) = task_gains(o);
-    c.posture = posture(o);
-    c.torque_limit = o.torque_limit;
-    Gauss controller(c);
+    Gauss controller(gauss_controller_config(
+        models, o,
+        which == GaussScenarioController::gauss_m2   ? GaussMetric::inverse_inertia_squared
+        : which == GaussScenarioController::gauss_m1 ? GaussMetric::inverse_inertia
+                                                     : GaussMetric::identity));
     run_through_loop(controller, models, o, eight, end_time, score_from, nullptr, keep_rows, res);
   }
   return res;
@@ -407,16 +423,7 @@ bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTab
 }
 
 bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) return false;
-  const auto cols = GaussCaseResult::columns();
-  for (std::size_t i = 0; i < cols.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", cols[i].c_str());
-  std::fprintf(f, "\n");
-  for (const auto& row : r.rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) std::fprintf(f, "%s%.9g", i ? "," : "", row[i]);
-    std::fprintf(f, "\n");
-  }
-  return std::fclose(f) == 0;
+  return write_rows_csv(path, GaussCaseResult::columns(), r.rows, 9);
 }
 
 FigureEightBusResult run_figure_eight_osftde_over_can(hal::canopen::CanOpenMaster& master, GaussModelError e,

@@ -1,4 +1,5 @@
 #include "osftde/sim/paper_report.hpp"
+#include "osftde/sim/csv.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -87,19 +88,7 @@ bool write_paper_table1_json(const std::string& path, const std::vector<PaperCas
 }
 
 bool write_case_csv(const std::string& path, const PaperCaseResult& r) {
-  std::ofstream f(path);
-  const auto cols = PaperCaseResult::columns();
-  for (std::size_t i = 0; i < cols.size(); ++i) f << (i ? "," : "") << cols[i];
-  f << "\n";
-  char buf[32];
-  for (const auto& row : r.rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%.10g", row[i]);
-      f << (i ? "," : "") << buf;
-    }
-    f << "\n";
-  }
-  return static_cast<bool>(f);
+  return write_rows_csv(path, PaperCaseResult::columns(), r.rows, 10);
 }
 
 std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& base, const PaperNominalInertias& nominal,

@@ -1,9 +1,11 @@
 // Host simulation image: the firmware's controllers against the in-process
 // plant, running the OSFTDE paper's experiment (Table I, Figs. 2-3), then the
-// Gauss-principle paper's (the 7-DOF figure eight, its Table I, Figs. 2-4).
+// Gauss-principle paper's (the 7-DOF figure eight, its Table I, Figs. 2-4),
+// then what neither paper could test: contact (press and slide on a table,
+// impedance fidelity) and the overactuated arm (results/contact_table.json).
 //
 //   host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] [--realtime]
-//            [--no-gauss] [--gauss-only]
+//            [--no-gauss] [--gauss-only] [--no-contact] [--contact-only]
 //
 // Every case runs through the firmware loop (static schedule, control task,
 // in-process bus over the plant), in simulated time unless --realtime paces
@@ -24,6 +26,7 @@
 #include <string>
 
 #include "osftde/hal/linux/realtime.hpp"
+#include "osftde/sim/contact_scenario.hpp"
 #include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
@@ -163,6 +166,41 @@ bool run_gauss_larger_eights(const std::string& out_dir) {
   std::printf("wrote %s/gauss_larger_eights.json\n", out_dir.c_str());
   return static_cast<bool>(f);
 }
+
+// Beyond both papers: contact on the Panda (press and slide, impedance
+// fidelity; sim/contact_scenario.hpp), exact model and the figure eight's
+// model error, every controller through the firmware's loop.
+bool run_contact(const std::string& out_dir) {
+  using namespace osftde::sim;
+  namespace fs = std::filesystem;
+  const ContactScenarioOptions o;
+  const FidelityOptions fo;
+  const std::vector<GaussNominalInertia> nominal = gauss_nominal_inertias();
+  std::vector<ContactCaseResult> rows;
+  std::vector<FidelityResult> fidelity;
+  bool ok = true;
+  for (GaussModelError e : {GaussModelError::none, GaussModelError::alternating_10pct}) {
+    const GaussNominalInertia& n = nominal[e == GaussModelError::none ? 0 : 1];
+    for (ContactController c : kContactControllers) {
+      rows.push_back(run_press_and_slide(c, e, o, n, /*keep_rows=*/true));
+      const std::string name = std::string(to_string(c)) + "_" + to_string(e) + ".csv";
+      ok = write_contact_case_csv((fs::path(out_dir) / "contact" / name).string(), rows.back()) && ok;
+      rows.back().rows.clear();
+    }
+    for (ContactController c : {ContactController::gauss_impedance, ContactController::osftde_impedance,
+                                ContactController::osftde_impedance_unsensed})
+      fidelity.push_back(run_impedance_fidelity(c, e, o, fo, n));
+  }
+  print_contact_table(stdout, rows, fidelity, o);
+  std::FILE* f = std::fopen((fs::path(out_dir) / "contact_table.json").string().c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "{\n");
+  ok = write_contact_json(f, rows, fidelity, o, fo) && ok;
+  std::fprintf(f, "\n}\n");
+  ok = std::fclose(f) == 0 && ok;
+  std::printf("wrote %s/contact_table.json, %s/contact/*.csv\n", out_dir.c_str(), out_dir.c_str());
+  return ok;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -172,7 +210,7 @@ int main(int argc, char** argv) {
   PaperScenarioOptions o;
   bool sweep = true;
   double identity_nominal = 0.0;
-  bool gauss = true, paper = true;
+  bool gauss = true, paper = true, contact = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* {
@@ -189,20 +227,24 @@ int main(int argc, char** argv) {
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--nominal-identity") identity_nominal = std::atof(value());
     else if (a == "--no-gauss") gauss = false;
-    else if (a == "--gauss-only") paper = false;
+    else if (a == "--gauss-only") paper = contact = false;
+    else if (a == "--no-contact") contact = false;
+    else if (a == "--contact-only") paper = gauss = false;
     else {
       std::fprintf(stderr,
                    "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] "
-                   "[--realtime] [--no-gauss] [--gauss-only]\n");
+                   "[--realtime] [--no-gauss] [--gauss-only] [--no-contact] [--contact-only]\n");
       return 2;
     }
   }
   namespace fs = std::filesystem;
   fs::create_directories(fs::path(out_dir) / "paper_table1");
   fs::create_directories(fs::path(out_dir) / "gauss_table1");
+  fs::create_directories(fs::path(out_dir) / "contact");
   bool ok = true;
   if (paper) ok = run_osftde_paper(out_dir, o, sweep, identity_nominal);
   if (gauss) ok = run_gauss_paper(out_dir) && ok;
   if (gauss && sweep) ok = run_gauss_larger_eights(out_dir) && ok;
+  if (contact && !o.realtime) ok = run_contact(out_dir) && ok;
   return ok ? 0 : 1;
 }

@@ -276,7 +276,8 @@ struct OsftdeOneStep {
   TargetImpedance<double, 3> z;
 };
 
-OsftdeOneStep osftde_one_step(TaskMode mode, bool sensed, const Vec<double, 3>& desired_force) {
+OsftdeOneStep osftde_one_step(TaskMode mode, bool sensed, const Vec<double, 3>& desired_force,
+                              const Vec<double, 3>& normal = Vec<double, 3>::Zero()) {
   std::mt19937 rng(1405);
   PandaState s(rng);
   OsftdeOneStep res;
@@ -294,6 +295,7 @@ OsftdeOneStep osftde_one_step(TaskMode mode, bool sensed, const Vec<double, 3>& 
   ia.impedance = res.z;
   ia.desired_force = desired_force;
   ia.sensed = sensed;
+  ia.constraint_normal = normal;
   PandaOsftde ctrl(c);
 
   WrenchMeasurement<double> w;
@@ -350,6 +352,59 @@ TEST(ContactControllers, OsftdeImplicitForceAchievesEq24WithTheExactEstimate) {
   const Vec<double, 3> lhs = o.z.inertia * (o.r.acceleration - o.xdd) + o.z.damping * (o.r.velocity - o.xd);
   CHECK_TRUE(max_abs_diff(Vec<double, 3>(lhs + o.z.inertia * o.jdot_qdot), Vec<double, 3>(o.f_e - f_d)) <
              1e-9 * o.f_e.norm());
+}
+
+// (24) along the normal n of a constraint, (20) across it: the achieved
+// acceleration is n n^T x**_(24) + (I - n n^T) x**_(20), both laws written out
+// here from the paper's equations (plus the J-dot q-dot the one-step setup
+// hides from the estimate, as above).
+TEST(ContactControllers, OsftdeImplicitForceAlongANormalKeepsTheImpedanceAcrossIt) {
+  const Vec<double, 3> f_d(0.0, 0.0, -10.0);
+  const Vec<double, 3> n = Vec<double, 3>(0.2, -0.1, 1.0).normalized();
+  const OsftdeOneStep o = osftde_one_step(TaskMode::implicit_force, true, f_d, n);
+  const Vec<double, 3> ed = o.r.velocity - o.xd;
+  const Vec<double, 3> x24 = o.r.acceleration + o.z.inertia.inverse() * (o.z.damping * ed + f_d - o.f_e);
+  const Vec<double, 3> x20 =
+      o.r.acceleration + o.z.inertia.inverse() * (o.z.damping * ed + o.z.stiffness * (o.r.position - o.x) - o.f_e);
+  const Vec<double, 3> expected = n * n.dot(x24) + (x20 - n * n.dot(x20));
+  const Vec<double, 3> achieved = o.xdd - o.jdot_qdot;
+  CHECK_TRUE(max_abs_diff(achieved, expected) < 1e-9 * (1.0 + expected.norm()));
+  // The two laws differ along n and across it: the check can tell them apart.
+  CHECK_TRUE(std::abs(n.dot(x24 - x20)) > 1e-3);
+  CHECK_TRUE((x24 - x20 - n * n.dot(x24 - x20)).norm() > 1e-3);
+}
+
+// set_interaction between steps: the step then equals a controller built with
+// those settings; settings a task cannot take latch fault_invalid_model.
+TEST(ContactControllers, SetInteractionBetweenStepsActsAsTheConstructorsSettings) {
+  std::mt19937 rng(1408);
+  PandaState s(rng);
+  const auto refs = std::make_tuple(some_reference(rng, s));
+  const WrenchMeasurement<double> w = some_wrench(rng);
+  PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
+  PandaGauss switched(c);
+  CHECK(switched.step(measurement(s), refs, w).status == StepStatus::ok);
+  auto& ia = std::get<0>(c.interaction);
+  ia.mode = TaskMode::hybrid;
+  ia.constraint_normal = Vec<double, 3>::UnitZ();
+  ia.normal_force = -10.0;
+  switched.set_interaction(c.interaction);
+  PandaGauss built(c);
+  const auto a = switched.step(measurement(s), refs, w);
+  const auto b = built.step(measurement(s), refs, w);
+  CHECK(a.status == StepStatus::ok);
+  CHECK_TRUE(max_abs_diff(a.torque, b.torque) == 0.0);
+
+  PandaOsftde::Config oc;
+  oc.kinematics = s.model;
+  oc.nominal_inertia_inverse = s.inertia_inverse;
+  std::get<0>(oc.gains) = position_gains();
+  PandaOsftde osftde(oc);
+  CHECK(osftde.step(measurement(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
+  osftde.set_interaction(c.interaction);  // hybrid is not an OSFTDE mode
+  const auto refused = osftde.step(measurement(s), refs, StepInterval<double, 7>{}, w);
+  CHECK(refused.status == StepStatus::fault_invalid_model);
+  CHECK_TRUE(refused.torque.isZero(0.0));
 }
 
 // The wrench referred from a sensor mounted off the tool point: the force is
@@ -446,6 +501,14 @@ TEST(ContactControllers, SettingsATaskCannotTakeLatchFaultInvalidModel) {
   const auto out = PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w);
   CHECK(out.status == StepStatus::fault_invalid_model);
   CHECK_TRUE(out.torque.isZero(0.0));
+  ia.mode = TaskMode::implicit_force;  // its normal: zero or unit
+  ia.constraint_normal = Vec<double, 3>(0, 0, 2);
+  std::get<0>(oc.interaction) = ia;
+  CHECK(PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w).status ==
+        StepStatus::fault_invalid_model);
+  ia.constraint_normal = Vec<double, 3>(0, 0, 1);
+  std::get<0>(oc.interaction) = ia;
+  CHECK(PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
 }
 
 // A hybrid force beyond the torque limit is clamped (the existing guard).

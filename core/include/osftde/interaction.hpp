@@ -15,6 +15,10 @@
 //                   x_id, x-dot_id, x-ddot_id, Lambda_id, B_id, K_id and the measured F_ei.
 //   implicit_force  x**_i of (24)-(25): x-dot_id, x-ddot_id, Lambda_id, B_id, F_eid and the
 //                   measured F_ei. Not x_id, not K_id: (23) replaced K_id (x_id - x_i) by F_eid.
+//                   With a unit constraint_normal n: (24) along n only and (20) across it,
+//                   n n^T x**_(24) + (I - n n^T) x**_(20): (23) holds where the environment
+//                   is stiff (along n); across it (a table's plane) the task keeps its
+//                   impedance, x_id and K_id, instead of drifting with the velocity error.
 //   hybrid          (Gauss only, eqs. 43-46) the plane n^T x = const through the task point as
 //                   the constraint A_phi = n^T J, b_phi = -n^T J-dot q-dot, motion in the plane
 //                   by (21) projected on it, the force F_d n. Reads no wrench (see gauss.hpp:
@@ -53,7 +57,7 @@ struct TaskInteraction {
   TaskMode mode = TaskMode::position;
   TargetImpedance<Scalar, M> impedance{};                  // Lambda_id, B_id, K_id (19) = M_d, D_d, P_d (Gauss 35)
   Vec<Scalar, M> desired_force = Vec<Scalar, M>::Zero();   // F_eid (23)-(24), on the environment
-  Vec<Scalar, M> constraint_normal = Vec<Scalar, M>::Zero();  // hybrid: unit n of the plane (base frame)
+  Vec<Scalar, M> constraint_normal = Vec<Scalar, M>::Zero();  // hybrid, implicit_force: unit n of the plane (base frame)
   Scalar normal_force = Scalar(0);                         // hybrid: F_d = normal_force n, on the environment
   bool sensed = true;                                      // false: F_ei = 0, the sensor is not read
 
@@ -129,6 +133,9 @@ bool task_interaction_valid(const TaskInteraction<Scalar, M>& ia, bool hybrid_al
       if (!all_finite(ia.constraint_normal) || !std::isfinite(static_cast<double>(ia.normal_force))) return false;
       return std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6;
     }
+    if (ia.mode == TaskMode::implicit_force && !ia.constraint_normal.isZero(0) &&
+        !(all_finite(ia.constraint_normal) && std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6))
+      return false;  // n: zero (force control in every direction) or unit
     const auto& z = ia.impedance;
     if (!all_finite(z.inertia) || !all_finite(z.damping) || !all_finite(z.stiffness) || !all_finite(ia.desired_force))
       return false;
@@ -184,9 +191,14 @@ Vec<Scalar, Task::dim> interaction_reference_acceleration(const Context& ctx, co
     switch (ia.mode) {
       case TaskMode::impedance:
         return impedance_reference_acceleration(ia.impedance, ref.acceleration, ed, e, interaction_force);  // (20)
-      case TaskMode::implicit_force:
-        return implicit_force_reference_acceleration(ia.impedance, ref.acceleration, ed, ia.desired_force,
-                                                     interaction_force);  // (24)
+      case TaskMode::implicit_force: {
+        const Vec<Scalar, M> force_law = implicit_force_reference_acceleration(
+            ia.impedance, ref.acceleration, ed, ia.desired_force, interaction_force);  // (24)
+        if (ia.constraint_normal.isZero(0)) return force_law;
+        const Vec<Scalar, M> across =
+            impedance_reference_acceleration(ia.impedance, ref.acceleration, ed, e, interaction_force);  // (20)
+        return across + ia.constraint_normal * ia.constraint_normal.dot(force_law - across);  // (24) along n
+      }
       case TaskMode::hybrid: {
         // Motion in the plane: (21) projected on it, (I - n n^T) x**. The normal
         // row then reads n^T J q-ddot = -n^T J-dot q-dot, the constraint (43).

@@ -85,6 +85,14 @@ class GaussController : public ControllerBase<Model, Tasks...> {
   }
 
   const Config& config() const { return config_; }
+  // New interaction settings between two steps (a task sequencer: approach,
+  // then a contact mode once the tool touches), checked as the constructor
+  // checks them: settings a task cannot take latch fault_invalid_model.
+  void set_interaction(const TaskInteractions<Scalar, Tasks...>& interaction) {
+    config_.interaction = interaction;
+    interaction_valid_ = interactions_valid<Scalar, Tasks...>(interaction, /*hybrid_allowed=*/true);
+    reads_wrench_ = interactions_read_wrench<Scalar, Tasks...>(interaction);
+  }
   const Context& context() const { return context_; }
 
   // Without a sensor reading (an invalid wrench): fine while no task reads one.

@@ -230,6 +230,14 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     cell_ = -1;
   }
   const Config& config() const { return config_; }
+  // New interaction settings between two steps (a task sequencer: approach,
+  // then a contact mode once the tool touches), checked as the constructor
+  // checks them: settings a task cannot take latch fault_invalid_model.
+  void set_interaction(const TaskInteractions<Scalar, Tasks...>& interaction) {
+    config_.interaction = interaction;
+    interaction_valid_ = interactions_valid<Scalar, Tasks...>(interaction, /*hybrid_allowed=*/false);
+    reads_wrench_ = interactions_read_wrench<Scalar, Tasks...>(interaction);
+  }
   const Stack& stack() const { return stack_; }
   // The last step's torque before the clamp (telemetry: what the limit took off).
   const Vec<Scalar, N>& computed_torque() const { return torque_computed_; }

@@ -69,6 +69,11 @@ struct GaussScenarioOptions {
   // cmake/panda_nominal_inertia.cmake): sim/gauss_nominal_inertia.hpp.
 };
 
+// A phase whose rate rises from 0 to omega over a quintic ramp of `ramp`
+// seconds starting at `settle` (0 before): theta, theta-dot, theta-ddot at t.
+void ramped_phase(double t, double omega, double settle, double ramp, double& theta, double& theta_d,
+                  double& theta_dd);
+
 // Phase of the figure eight and its derivatives.
 struct FigureEight {
   Vec<double, 3> centre = Vec<double, 3>::Zero();
