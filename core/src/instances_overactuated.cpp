@@ -6,5 +6,7 @@
 namespace osftde {
 
 template class OveractuatedController<PlanarChain<double, 2>, 4>;
+// With a biarticular pair spanning both joints (sim/overactuated_scenario.hpp).
+template class OveractuatedController<PlanarChain<double, 2>, 6>;
 
 }  // namespace osftde

@@ -115,5 +115,7 @@ auto OveractuatedController<Model, P>::step(const JointMeasurement<Scalar, N>& m
 // The configuration the product ships (the paper's 2-DOF arm with two
 // agonist-antagonist pairs, eq. 21), compiled once (core/src/instances_overactuated.cpp).
 extern template class OveractuatedController<PlanarChain<double, 2>, 4>;
+// And with a biarticular pair added (P = 6, the overactuated scenario).
+extern template class OveractuatedController<PlanarChain<double, 2>, 6>;
 
 }  // namespace osftde
