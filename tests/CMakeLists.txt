@@ -89,7 +89,7 @@ osftde_add_test_suite(sim_tests LABEL sim
   SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp
           sim/test_paper_scenario.cpp sim/test_timing_contract.cpp sim/test_joint_limits.cpp
           sim/test_sensing.cpp sim/test_singular_posture.cpp sim/test_scheduled_nominal_inertia.cpp
-          sim/test_stall_monitor.cpp sim/test_contact.cpp
+          sim/test_stall_monitor.cpp sim/test_contact.cpp sim/test_overactuated_scenario.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
 
 # The scheduled A_bar: the tool refuses a table with a cell that violates the
