@@ -10,7 +10,9 @@
 // commanded (clamped) actuator forces u.
 //
 // The joints track q_d,i(t) = q_start,i + a_i (1 - cos(omega_i t)) / 2, which
-// starts at rest (q-dot_d(0) = 0) at the plant's initial posture.
+// starts at rest (q-dot_d(0) = 0) at the plant's initial posture. The
+// controller's model is the plant's, so the error left is the zero-order
+// hold's: it scales with the period and does not change with the sub-steps.
 //
 // The cases (names as in the results):
 //   pairs_identity              D of (21), moment arm l, N = I, u1 = 0: the paper's (23)-(24)
