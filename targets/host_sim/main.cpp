@@ -29,6 +29,7 @@
 #include "osftde/sim/contact_scenario.hpp"
 #include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
+#include "osftde/sim/overactuated_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
@@ -192,10 +193,18 @@ bool run_contact(const std::string& out_dir) {
       fidelity.push_back(run_impedance_fidelity(c, e, o, fo, n));
   }
   print_contact_table(stdout, rows, fidelity, o);
+  // The Gauss paper's overactuated arm (Sec. III-A2; sim/overactuated_scenario.hpp).
+  const OveractuatedOptions oo;
+  const std::vector<OveractuatedCaseResult> over = run_overactuated_study(oo, /*keep_rows=*/true);
+  print_overactuated_study(stdout, over);
+  for (const auto& c : over)
+    ok = write_overactuated_csv((fs::path(out_dir) / "contact" / ("overactuated_" + c.name + ".csv")).string(), c) && ok;
   std::FILE* f = std::fopen((fs::path(out_dir) / "contact_table.json").string().c_str(), "w");
   if (!f) return false;
   std::fprintf(f, "{\n");
   ok = write_contact_json(f, rows, fidelity, o, fo) && ok;
+  std::fprintf(f, ",\n\"overactuated\": ");
+  ok = write_overactuated_json(f, over, oo) && ok;
   std::fprintf(f, "\n}\n");
   ok = std::fclose(f) == 0 && ok;
   std::printf("wrote %s/contact_table.json, %s/contact/*.csv\n", out_dir.c_str(), out_dir.c_str());
