@@ -9,7 +9,6 @@ contact_paths.png   the tool's path on the table (x-y) against the circle, exact
 Run with Debian's interpreter (/usr/bin/python3).
 usage: plot_contact.py RESULTS_DIR
 """
-import csv
 import json
 import os
 import sys
@@ -18,6 +17,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from results_csv import load  # noqa: E402
 
 SENSED = ["gauss_impedance", "gauss_hybrid", "osftde_impedance", "osftde_implicit_force"]
 UNSENSED = ["osftde_impedance_unsensed", "osftde_implicit_force_unsensed"]
@@ -25,12 +25,6 @@ COLORS = {"gauss_impedance": "tab:blue", "gauss_hybrid": "tab:green", "osftde_im
           "osftde_implicit_force": "tab:red", "osftde_impedance_unsensed": "tab:purple",
           "osftde_implicit_force_unsensed": "tab:brown"}
 ERRORS = ["none", "alternating_10pct"]
-
-
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
 
 
 def main():

@@ -9,7 +9,6 @@ gauss_fig4_fast_joints.png  ~ the paper's Fig. 4: joints 1-4 over the fast cycle
 One row of panels per model error. Run with Debian's interpreter (/usr/bin/python3).
 usage: plot_gauss_table1.py RESULTS_DIR
 """
-import csv
 import json
 import os
 import sys
@@ -18,18 +17,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from results_csv import load  # noqa: E402
 
 CONTROLLERS = ["gauss_m2", "gauss_m1", "gauss_identity", "osftde"]
 LABELS = {"gauss_m2": "N = M^-2 (31)", "gauss_m1": "N = M^-1 (32)", "gauss_identity": "N = I (33)",
           "osftde": "OSFTDE"}
 COLORS = {"gauss_m2": "tab:blue", "gauss_m1": "tab:green", "gauss_identity": "tab:orange", "osftde": "tab:red"}
 ERRORS = ["none", "alternating_10pct"]
-
-
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
 
 
 def scored(d, t0):

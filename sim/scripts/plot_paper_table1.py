@@ -8,7 +8,6 @@ amplitude_sweep.png     where a constant A_bar stops working
 Run with Debian's interpreter (/usr/bin/python3), which sees python3-matplotlib.
 usage: plot_paper_table1.py RESULTS_DIR
 """
-import csv
 import json
 import os
 import sys
@@ -17,15 +16,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from results_csv import load  # noqa: E402
 
 
 COLORS = {"pseudo_inverse": "tab:gray", "osf": "tab:blue", "osftde": "tab:red"}
-
-
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
 
 
 def main():
