@@ -57,6 +57,7 @@ Shipped<PaperOsftde>& paper() {
     std::get<0>(c.gains).kv.setConstant(o.kv_position);
     std::get<1>(c.gains).kp.setConstant(o.kp_orientation);
     std::get<1>(c.gains).kv.setConstant(o.kv_orientation);
+    c.torque_limit.setConstant(o.torque_limit);
     Shipped<PaperOsftde> r(c);
     r.rest = o.initial_posture;
     PlanarKinematics<double, 3> kin;
@@ -87,6 +88,7 @@ Shipped<PandaOsftde>& panda_arm() {
     c.posture.rest = o.rest_posture;
     c.posture.kp.setConstant(25.0);
     c.posture.kv.setConstant(10.0);
+    c.torque_limit = o.torque_limit;
     Shipped<PandaOsftde> r(c);
     r.rest = o.rest_posture;
     std::get<0>(r.refs).position = kin.tool_position;

@@ -398,6 +398,7 @@ TEST(ContactControllers, SetInteractionBetweenStepsActsAsTheConstructorsSettings
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
   oc.nominal_inertia_inverse = s.inertia_inverse;
+  oc.torque_limit.setConstant(kTorqueLimit);
   std::get<0>(oc.gains) = position_gains();
   PandaOsftde osftde(oc);
   CHECK(osftde.step(measurement(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
@@ -461,6 +462,7 @@ TEST(ContactControllers, InvalidOrNonFiniteWrenchLatchesAFaultWithZeroTorque) {
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
   oc.nominal_inertia_inverse = s.inertia_inverse;
+  oc.torque_limit.setConstant(kTorqueLimit);
   std::get<0>(oc.gains) = position_gains();
   std::get<0>(oc.interaction).mode = TaskMode::implicit_force;
   PandaOsftde o(oc);
@@ -497,6 +499,7 @@ TEST(ContactControllers, SettingsATaskCannotTakeLatchFaultInvalidModel) {
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
   oc.nominal_inertia_inverse = s.inertia_inverse;
+  oc.torque_limit.setConstant(kTorqueLimit);
   std::get<0>(oc.interaction) = ia;  // hybrid: not an OSFTDE mode
   const auto out = PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w);
   CHECK(out.status == StepStatus::fault_invalid_model);
@@ -618,4 +621,28 @@ TEST(ContactControllers, OveractuatedFaultsOnNonFiniteInputAndClampsToTheActuato
   CHECK_TRUE((clamped.torque.cwiseAbs().array() <= 50.0).all());
   c.metric(2) = 0.0;  // not a metric
   CHECK(Overactuated(c).step(m, r).status == StepStatus::fault_invalid_model);
+}
+
+// The limits are required (controller_common.hpp): a Gauss controller or an
+// overactuated one whose Config leaves them at the default states none and
+// commands nothing (fault_invalid_model, zero torque); stated, it runs.
+TEST(ContactControllers, GaussAndOveractuatedWithoutStatedLimitsRefuseToRun) {
+  std::mt19937 rng(1410);
+  PandaState s(rng);
+  const auto refs = std::make_tuple(some_reference(rng, s));
+  PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
+  CHECK(PandaGauss(c).step(measurement(s), refs).status == StepStatus::ok);
+  c.torque_limit = PandaGauss::Config{}.torque_limit;
+  const auto g = PandaGauss(c).step(measurement(s), refs);
+  CHECK(g.status == StepStatus::fault_invalid_model);
+  CHECK_TRUE(g.torque.isZero(0.0));
+
+  Overactuated::Config oc = overactuated_config();
+  JointMeasurement<double, 2> m;
+  TaskReference<double, 2> r;
+  CHECK(Overactuated(oc).step(m, r).status == StepStatus::ok);
+  oc.actuator_limit = Overactuated::Config{}.actuator_limit;
+  const auto o = Overactuated(oc).step(m, r);
+  CHECK(o.status == StepStatus::fault_invalid_model);
+  CHECK_TRUE(o.torque.isZero(0.0));
 }

@@ -272,6 +272,45 @@ TEST(Controllers, TorqueIsClampedToItsLimit) {
   for (int i = 0; i < 3; ++i) CHECK(std::abs(out.torque(i)) <= limit(i));
 }
 
+// Torque limits are required configuration: a controller whose Config leaves
+// them out (the default: not a number), or states one that is zero, negative
+// or not finite, commands nothing; every step latches fault_invalid_model
+// with zero torque, also after reset(). Stated, the same controller runs.
+TEST(Controllers, ControllerWithoutStatedTorqueLimitsRefusesToRun) {
+  const Arm3 arm = paper_3dof_arm<double>();
+  const Mat<double, 3, 3> a_inv = inertia_at(arm, kPosture).inverse();
+  JointMeasurement<double, 3> m;
+  m.q = kPosture;
+  Osf3::References refs;
+  auto refuses = [&](auto&& ctrl) {
+    for (int k = 0; k < 2; ++k) {
+      const auto out = ctrl.step(m, refs);
+      CHECK(out.status == StepStatus::fault_invalid_model);
+      CHECK(out.torque.isZero(0.0));
+      ctrl.reset();
+    }
+  };
+  Osftde3::Config osftde;
+  osftde.kinematics = arm;
+  osftde.nominal_inertia_inverse = a_inv;
+  CHECK_FALSE(all_finite(osftde.torque_limit));  // the default states nothing
+  Osf3::Config osf{arm, arm, {}, {}};
+  osf.torque_limit = Osftde3::Config{}.torque_limit;
+  Pinv3::Config pinv{arm, {}, Osftde3::Config{}.torque_limit};
+  refuses(Osftde3(osftde));
+  refuses(Osf3(osf));
+  refuses(Pinv3(pinv));
+  for (const Vec<double, 3>& bad : {Vec<double, 3>(50.0, 0.0, 50.0), Vec<double, 3>(50.0, -1.0, 50.0),
+                                    Vec<double, 3>(50.0, 50.0, std::numeric_limits<double>::infinity())}) {
+    osftde.torque_limit = bad;
+    refuses(Osftde3(osftde));
+  }
+  osftde.torque_limit.setConstant(50.0);
+  CHECK(Osftde3(osftde).step(m, refs).status == StepStatus::ok);
+  osf.torque_limit.setConstant(50.0);
+  CHECK(Osf3(osf).step(m, refs).status == StepStatus::ok);
+}
+
 TEST(Controllers, SingularPostureGivesBoundedTorque) {
   // Arm stretched (q1 = q2 = 0): the end-effector task loses its radial
   // direction. Every controller returns finite torque within limits and says so.

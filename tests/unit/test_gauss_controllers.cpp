@@ -64,10 +64,12 @@ TEST(GaussController, MetricInverseInertiaEqualsOsfWithNullSpacePosture) {
   gc.metric = GaussMetric::inverse_inertia;
   std::get<0>(gc.gains) = position_gains();
   gc.posture = panda_posture();
+  gc.torque_limit.setConstant(1e3);  // the laws unclamped
   PandaOsf::Config oc;
   oc.inertia_model = oc.nonlinear_model = gc.model;
   std::get<0>(oc.gains) = position_gains();
   oc.posture = panda_posture();
+  oc.torque_limit = gc.torque_limit;
   PandaGauss gauss(gc);
   PandaOsf osf(oc);
   for (int trial = 0; trial < 5; ++trial) {
@@ -166,6 +168,7 @@ TEST(GaussController, SingularPostureGivesBoundedContinuousTorqueOnBothSides) {
 TEST(GaussController, NonFiniteMeasurementLatchesZeroTorque) {
   PandaGauss::Config c;
   c.model = models::panda<double>();
+  c.torque_limit = test::kPandaTorqueLimit;
   PandaGauss g(c);
   JointMeasurement<double, 7> m;
   m.q << 0, -0.3, 0, -2.0, 0, 1.8, 0.8;

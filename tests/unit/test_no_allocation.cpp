@@ -187,6 +187,7 @@ TEST(NoAllocation, ContactControllersDoNotAllocate) {
   Gauss::Config gc;
   gc.model = models::panda<double>();
   set_gains(gc.gains);
+  gc.torque_limit.setConstant(1e3);
   std::get<0>(gc.interaction).mode = TaskMode::impedance;
   std::get<0>(gc.interaction).impedance.damping = Mat<double, 3, 3>::Identity() * 20.0;
   std::get<0>(gc.interaction).impedance.stiffness = Mat<double, 3, 3>::Identity() * 100.0;
@@ -200,6 +201,7 @@ TEST(NoAllocation, ContactControllersDoNotAllocate) {
   oc.kinematics = models::panda<double>();
   oc.nominal_inertia_inverse = Mat<double, 7, 7>::Identity() * 2.0;
   set_gains(oc.gains);
+  oc.torque_limit.setConstant(1e3);
   std::get<0>(oc.interaction) = std::get<0>(gc.interaction);
   std::get<0>(oc.interaction).mode = TaskMode::implicit_force;
   Osftde implicit_force(oc);
@@ -210,6 +212,7 @@ TEST(NoAllocation, ContactControllersDoNotAllocate) {
   vc.actuation << -0.04, 0.04, 0, 0, 0, 0, -0.04, 0.04;
   vc.gains.kp.setConstant(100.0);
   vc.gains.kv.setConstant(20.0);
+  vc.actuator_limit.setConstant(1e3);
   Over over(vc);
   JointMeasurement<double, 2> m2;
   m2.q = Vec<double, 2>(0.3, 0.6);

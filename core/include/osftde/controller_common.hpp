@@ -4,6 +4,8 @@
 // torque is clamped to the joint limits and reported as saturated.
 #pragma once
 
+#include <limits>
+
 #include <tuple>
 
 #include "osftde/linalg.hpp"
@@ -63,12 +65,23 @@ bool references_finite(const TaskReferences<Scalar, Tasks...>& refs) {
   return ok;
 }
 
-// Latching fault logic and torque limits, shared by the controllers.
+// A controller's torque limits before they are stated: not a number, so a
+// Config that leaves them out makes every step latch fault_invalid_model.
+template <typename Scalar, int N>
+Vec<Scalar, N> unstated_limits() {
+  return Vec<Scalar, N>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+}
+
+// Latching fault logic and torque limits, shared by the controllers. The
+// limits are required: each must be finite and positive, or every step
+// latches fault_invalid_model with zero torque (no default limit).
 template <typename Scalar, int N>
 class SafetyGuard {
  public:
-  explicit SafetyGuard(const Vec<Scalar, N>& torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3)))
-      : limit_(torque_limit) {}
+  explicit SafetyGuard(const Vec<Scalar, N>& torque_limit)
+      : limit_(torque_limit), limits_stated_(all_finite(torque_limit) && (torque_limit.array() > Scalar(0)).all()) {}
+
+  bool limits_stated() const { return limits_stated_; }
 
   bool faulted() const { return fault_ != StepStatus::ok; }
   StepStatus fault() const { return fault_; }
@@ -80,7 +93,9 @@ class SafetyGuard {
   bool admit(const JointMeasurement<Scalar, N>& m, const Refs& refs, RefsFinite refs_finite,
              StepOutput<Scalar, N>& out) {
     if (!faulted()) {
-      if (!all_finite(m.q) || !all_finite(m.qd)) {
+      if (!limits_stated_) {
+        fault_ = StepStatus::fault_invalid_model;
+      } else if (!all_finite(m.q) || !all_finite(m.qd)) {
         fault_ = StepStatus::fault_invalid_measurement;
       } else if (!refs_finite(refs)) {
         fault_ = StepStatus::fault_invalid_reference;
@@ -122,6 +137,7 @@ class SafetyGuard {
 
  private:
   Vec<Scalar, N> limit_;
+  bool limits_stated_;
   StepStatus fault_ = StepStatus::ok;
 };
 

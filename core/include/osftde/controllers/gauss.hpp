@@ -68,7 +68,7 @@ class GaussController : public ControllerBase<Model, Tasks...> {
     GaussMetric metric = GaussMetric::inverse_inertia;
     Gains gains{};                           // K_P, K_D of eq. (25) per task
     NullSpacePosture<Scalar, N> posture{};   // u0 (disabled: u0 = 0, u1 = C + G)
-    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));  // also tau_max of the metric
+    Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required; also tau_max of the metric
     PseudoInverseSettings<Scalar> pseudo_inverse{};
     TaskInteractions<Scalar, Tasks...> interaction{};  // per task: position (default), impedance, hybrid
     SensorMount<Scalar> sensor{};                      // the force/torque sensor in the tool frame

@@ -37,7 +37,7 @@ class OsfController : public ControllerBase<Model, Tasks...> {
     Model inertia_model;    // A_hat(q) is computed from this
     Model nonlinear_model;  // b_hat + g_hat are computed from this (usually the same model)
     Gains gains{};
-    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+    Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
     NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
   };
 

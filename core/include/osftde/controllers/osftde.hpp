@@ -175,7 +175,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     Mat<Scalar, N, N> nominal_inertia_inverse = Mat<Scalar, N, N>::Zero();
     Scalar period = Scalar(1e-3);              // L, the control period [s]
     Gains gains{};
-    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+    Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
     NullSpacePosture<Scalar, N> posture{};     // optional behaviour in the residual null space
     int max_delay_periods = 4;                 // longest interval the estimate bridges, in L (StepInterval)
     // The estimate's first-order low-pass Q, cutoff f_c [Hz]; 0 = off (the paper's estimate).

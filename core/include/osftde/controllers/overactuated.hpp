@@ -47,7 +47,7 @@ class OveractuatedController {
     Vec<Scalar, P> metric = Vec<Scalar, P>::Ones();                   // N = diag(w), w > 0
     Vec<Scalar, P> pretension = Vec<Scalar, P>::Zero();               // u1
     PositionGains<Scalar, N> gains{};                                 // K_P, K_D of (17)
-    Vec<Scalar, P> actuator_limit = Vec<Scalar, P>::Constant(Scalar(1e3));
+    Vec<Scalar, P> actuator_limit = unstated_limits<Scalar, P>();  // required (none: every step faults)
     PseudoInverseSettings<Scalar> pseudo_inverse{};
   };
 
@@ -82,7 +82,7 @@ auto OveractuatedController<Model, P>::step(const JointMeasurement<Scalar, N>& m
     guard_.trip(guard_.fault(), out);
     return out;
   }
-  if (!valid_) {
+  if (!valid_ || !guard_.limits_stated()) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }

@@ -30,7 +30,7 @@ class PseudoInverseController : public ControllerBase<Model, Tasks...> {
   struct Config {
     Model model;
     Gains gains{};
-    Vec<Scalar, N> torque_limit = Vec<Scalar, N>::Constant(Scalar(1e3));
+    Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
   };
 
   explicit PseudoInverseController(const Config& config) : Base(config.torque_limit), config_(config) {
