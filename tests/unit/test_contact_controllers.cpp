@@ -159,6 +159,50 @@ TEST(ContactControllers, GaussImpedanceIsTheorem1WithTheContactForceAndMeetsEq35
   }
 }
 
+// Gauss with the implicit force reference (24)-(25) (OSFTDE paper) in (30),
+// the measured F_C in the model as for impedance: on the model with contact
+// (34) the arm achieves Lambda_d (x-ddot_d - x-ddot) + B_d (x-dot_d - x-dot) =
+// F_C - F_d for every metric; with a normal n, that along n and (19) across it.
+TEST(ContactControllers, GaussImplicitForceAchievesEq24OnTheModelWithContact) {
+  std::mt19937 rng(1411);
+  for (GaussMetric metric : kMetrics) {
+    for (bool with_normal : {false, true}) {
+      PandaState s(rng);
+      PandaGauss::Config c = gauss_config(metric);
+      auto& ia = std::get<0>(c.interaction);
+      ia.mode = TaskMode::implicit_force;
+      ia.impedance = some_impedance(rng);
+      ia.desired_force = Vec<double, 3>(1.0, -2.0, -10.0);
+      const Vec<double, 3> n = Vec<double, 3>(0.1, 0.3, -1.0).normalized();
+      if (with_normal) ia.constraint_normal = n;
+      PandaGauss ctrl(c);
+      const TaskReference<double, 3> r = some_reference(rng, s);
+      const WrenchMeasurement<double> w = some_wrench(rng);
+      const auto out = ctrl.step(measurement(s), std::make_tuple(r), w);
+      CHECK(out.status == StepStatus::ok);
+      const Vec<double, 3> f_c = s.kin.tool_rotation * w.force;
+      const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
+      const Vec<double, 3> x = s.kin.tool_position, xd = j * s.qd;
+      const Vec<double, 7> qdd = s.inertia_inverse * (out.torque - s.c_plus_g - j.transpose() * f_c);  // (34)
+      const Vec<double, 3> xdd = j * qdd + s.jdot_qdot.head<3>();
+      const auto& z = ia.impedance;
+      const Vec<double, 3> eq24 = z.inertia * (r.acceleration - xdd) + z.damping * (r.velocity - xd) -
+                                  (f_c - ia.desired_force);  // 0 where (24) holds
+      if (!with_normal) {
+        CHECK_TRUE(eq24.norm() < 1e-7 * (1.0 + f_c.norm()));
+      } else {
+        // Accelerations: n^T x-ddot from (24), the rest from (20) (the laws are x** = a_d + Lambda^-1 (...)).
+        const Vec<double, 3> x24 = r.acceleration + z.inertia.inverse() * (z.damping * (r.velocity - xd) +
+                                                                           ia.desired_force - f_c);
+        const Vec<double, 3> x20 = r.acceleration + z.inertia.inverse() * (z.damping * (r.velocity - xd) +
+                                                                           z.stiffness * (r.position - x) - f_c);
+        const Vec<double, 3> expected = n * n.dot(x24) + (x20 - n * n.dot(x20));
+        CHECK_TRUE(max_abs_diff(xdd, expected) < 1e-7 * (1.0 + expected.norm()));
+      }
+    }
+  }
+}
+
 // The paper's closed form (40), with F = -(C + G): on the model with contact
 // it misses (35) by M_d J M^-1 J^T F_C (the omission gauss.hpp documents).
 TEST(ContactControllers, PaperImpedanceLawWithoutJtFcMissesEq35) {
