@@ -114,7 +114,7 @@ Plant contact_plant(const GaussCaseModels& models, const ContactScenarioOptions&
   stated_mass = contact.min_apparent_mass;
   pc.contact = contact;
   pc.substeps = std::max(o.panda.substeps, required_substeps(contact, pc.period));
-  pc.force_sensor.enabled = true;
+  pc.force_sensor.enabled = o.force_sensor;
   pc.force_sensor.noise_std << Vec3<double>::Constant(o.sensor_noise_force), Vec3<double>::Constant(o.sensor_noise_moment);
   pc.force_sensor.filter_cutoff = o.sensor_cutoff;
   Plant plant(pc);
@@ -136,8 +136,10 @@ InProcessRunStats run_contact_loop(Controller& controller, Plant& plant, const C
   auto after_cycle = [&](const Vec<double, 7>& tau, const auto& task) { each(tau, controller, task); };
   ScenarioClock clock(/*realtime=*/false);
   const auto steps = static_cast<std::uint64_t>(std::llround(end_time / o.panda.period));
-  return run_in_process_loop(clock, plant, controller, gauss_envelope(o.panda), kContactSchedule, steps + 1,
-                             references_at, after_cycle);
+  hal::SafetyEnvelope<double, 7> envelope = gauss_envelope(o.panda);
+  envelope.force_limit = o.force_limit;
+  return run_in_process_loop(clock, plant, controller, envelope, kContactSchedule, steps + 1, references_at,
+                             after_cycle);
 }
 
 // Builds the controller a row names and hands it to `run`.
@@ -309,6 +311,7 @@ ContactCaseResult run_press_and_slide(ContactController which, GaussModelError e
   with_controller(which, models, o, nominal,
                   [&](auto& controller) { stats = run_contact_loop(controller, plant, o, end_time, refer, each); });
   res.safe_stop = stats.safe_stop;
+  res.stop_reason = stats.stop_reason;
   res.rms_force_error_n = scored > 0 ? std::sqrt(sum_f2 / static_cast<double>(scored)) : 0.0;
   res.rms_plane_error_m = scored > 0 ? std::sqrt(sum_p2 / static_cast<double>(scored)) : 0.0;
   res.settle_force_error_n = settle_n > 0 ? settle_sum / static_cast<double>(settle_n) : 0.0;

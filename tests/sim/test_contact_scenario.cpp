@@ -6,6 +6,7 @@
 // hybrid law is feedforward in force (a model error is a force error), and
 // OSFTDE's implicit force without the sensor winds the force up to the torque
 // limit (the time-delay estimate absorbs the contact force it should control).
+#include <algorithm>
 #include <cmath>
 
 #include "osftde/sim/contact_scenario.hpp"
@@ -112,4 +113,46 @@ TEST(ContactScenario, ImpedanceIdentifiedFromTheRunIsTheTarget) {
   CHECK_TRUE(std::abs(r.damping / o.impedance_damping() - 1.0) < 0.05);
   CHECK_TRUE(std::abs(r.inertia / o.impedance_mass - 1.0) < 0.1);
   CHECK_TRUE(r.fit_rms_n < 0.05 * r.force_rms_n);
+}
+
+// The loop's contact-force supervisor (hal::SafetyEnvelope::force_limit) is
+// what stops the law above: with 50 N stated, the same run stops with
+// contact_force_limit and commands zero torque within 3 cycles of the true
+// force crossing the limit (the sensor's filter and the sample between;
+// measured: in the same cycle, the force peaking at 56.4 N). What follows is
+// the arm's weight on the table: the in-process drives have no brake, so
+// their quick stop is zero torque. A stated limit without a
+// sensor cannot be watched: the task stops at its first running cycle
+// (force_sensor_lost).
+TEST(ContactScenario, ForceLimitOfTheEnvelopeStopsTheUnsensedWindUp) {
+  ContactScenarioOptions o = short_options();
+  o.force_limit = 50.0;
+  const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::none);
+  const ContactCaseResult r = run_press_and_slide(ContactController::osftde_implicit_force_unsensed,
+                                                  GaussModelError::none, o, nominal, true, 0.4);
+  CHECK_TRUE(r.safe_stop);
+  CHECK(r.stop_reason == hal::SafeStopReason::contact_force_limit);
+  const auto cols = ContactCaseResult::columns();
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(cols.begin(), cols.end(), name) - cols.begin());
+  };
+  const std::size_t tau0 = column("tau0"), force = column("force_n");
+  CHECK_TRUE(force < cols.size() && tau0 == 15);
+  double crossed = -1.0, zero_from = -1.0;
+  for (const auto& row : r.rows) {
+    if (crossed < 0.0 && row[force] > o.force_limit) crossed = row[0];
+    bool zero = true;
+    for (int j = 0; j < 7; ++j) zero = zero && row[tau0 + j] == 0.0;
+    if (!zero) zero_from = -1.0;
+    else if (zero_from < 0.0 && row[0] > 0.0) zero_from = row[0];
+  }
+  CHECK_TRUE(crossed > 0.0);
+  CHECK_TRUE(zero_from >= crossed && zero_from <= crossed + 3.5e-3);  // zero torque to the end, 3 cycles at most
+
+  o.force_sensor = false;
+  const ContactCaseResult blind = run_press_and_slide(ContactController::osftde_implicit_force_unsensed,
+                                                      GaussModelError::none, o, nominal, true, 0.05);
+  CHECK(blind.stop_reason == hal::SafeStopReason::force_sensor_lost);
+  for (const auto& row : blind.rows)  // nothing commanded from the first cycle on
+    for (int j = 0; j < 7; ++j) CHECK_TRUE(row[tau0 + j] == 0.0);
 }

@@ -322,7 +322,7 @@ TEST(ControlTask, ModeMachineIsTracedAndImmediateOverTheInProcessBus) {
 
 TEST(ControlTask, EveryStopReasonHasAReactionInTheOneTable) {
   // kFaultReactions lists each reason once; a reason missing from it would fall back to disable.
-  for (int r = 1; r <= static_cast<int>(hal::SafeStopReason::joint_velocity_limit); ++r) {
+  for (int r = 1; r <= static_cast<int>(hal::SafeStopReason::force_sensor_lost); ++r) {
     int found = 0;
     for (const auto& f : hal::kFaultReactions) found += f.reason == static_cast<hal::SafeStopReason>(r);
     CHECK_EQUAL(1, found);
@@ -385,7 +385,7 @@ TEST(ControlTask, NoCommandOutsideTheEnvelopeLeavesTheTask) {
 }
 
 TEST(ControlTask, WithoutAStatedEnvelopeTheTaskDoesNotStart) {
-  for (int bad = 0; bad < 8; ++bad) {
+  for (int bad = 0; bad < 10; ++bad) {
     Rig rig;
     hal::ControlTask<Bus, Osftde>::Config c = Rig::task_config();
     if (bad == 0) c.envelope = {};                      // not stated (NaN)
@@ -396,6 +396,8 @@ TEST(ControlTask, WithoutAStatedEnvelopeTheTaskDoesNotStart) {
     if (bad == 5) c.envelope.velocity_limit(1) = 0.0;   // a zero velocity limit
     if (bad == 6) c.envelope.position_margin(2) = 100.0;  // the two zones overlap
     if (bad == 7) c.envelope.position_max(0) = -100.0;  // max not above min
+    if (bad == 8) c.envelope.force_limit = 0.0;         // a zero force limit
+    if (bad == 9) c.envelope.force_limit = std::numeric_limits<double>::quiet_NaN();
     hal::ControlTask<Bus, Osftde> task{rig.bus, rig.controller, rig.trace, c};
     for (int i = 0; i < 3; ++i)
       CHECK(task.cycle(i * kNsPerMs, [&](hal::TimeNs) -> const Osftde::References& { return rig.refs; }).isZero(0.0));

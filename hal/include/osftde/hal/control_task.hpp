@@ -69,6 +69,8 @@ enum class SafeStopReason : std::uint8_t {
   invalid_configuration,  // no valid safety envelope (or period) stated: the task does not start
   joint_position_limit,   // a joint outside its range (SafetyEnvelope::position_min/max)
   joint_velocity_limit,   // a joint faster than its velocity limit
+  contact_force_limit,    // the force/torque sensor reads more than SafetyEnvelope::force_limit
+  force_sensor_lost,      // a force limit is stated and the sample has no usable reading
 };
 
 inline const char* to_string(SafeStopReason r) {
@@ -88,6 +90,8 @@ inline const char* to_string(SafeStopReason r) {
     case SafeStopReason::invalid_configuration: return "invalid_configuration";
     case SafeStopReason::joint_position_limit: return "joint_position_limit";
     case SafeStopReason::joint_velocity_limit: return "joint_velocity_limit";
+    case SafeStopReason::contact_force_limit: return "contact_force_limit";
+    case SafeStopReason::force_sensor_lost: return "force_sensor_lost";
   }
   return "?";
 }
@@ -112,6 +116,8 @@ inline constexpr FaultReaction kFaultReactions[] = {
     {SafeStopReason::invalid_configuration, DriveRequest::disable},  // before bring-up: nothing is touched
     {SafeStopReason::joint_position_limit, DriveRequest::quick_stop},  // decelerate on the drives' ramp, then brake
     {SafeStopReason::joint_velocity_limit, DriveRequest::quick_stop},
+    {SafeStopReason::contact_force_limit, DriveRequest::quick_stop},  // zero torque at once: the arm backs off the surface
+    {SafeStopReason::force_sensor_lost, DriveRequest::quick_stop},
 };
 constexpr DriveRequest reaction_to(SafeStopReason r) {
   for (const auto& f : kFaultReactions)
@@ -308,6 +314,13 @@ class ControlTask {
     if (crossed != JointLimitCrossing::none) {
       stop(now, crossed == JointLimitCrossing::position ? SafeStopReason::joint_position_limit
                                                         : SafeStopReason::joint_velocity_limit);
+      return;
+    }
+    // The contact force, when a limit is stated (a force/torque sensor in the sample).
+    const ForceCrossing pressed = config_.envelope.beyond_force(sample.wrench);
+    if (pressed != ForceCrossing::none) {
+      stop(now, pressed == ForceCrossing::over_limit ? SafeStopReason::contact_force_limit
+                                                     : SafeStopReason::force_sensor_lost);
       return;
     }
     const StepOutput<Scalar, N> out = step(now, sample, references_at(sample.stamp));

@@ -22,7 +22,10 @@
 // velocity limit, the shield notwithstanding (gravity, a collision, a
 // controller pushing through the margin), stops the task safely
 // (SafeStopReason::joint_position_limit / joint_velocity_limit: the drives'
-// quick stop).
+// quick stop). With a force/torque sensor, beyond_force(): a contact force
+// above `force_limit` stops it too (contact_force_limit), whatever law runs:
+// a law that does not read the sensor (OSFTDE without it lets the estimate
+// absorb the contact force) can press on without bound otherwise.
 //
 // Required configuration: the robot-specific values are NaN until stated and
 // a ControlTask whose envelope is not valid() does not start (fault
@@ -44,6 +47,8 @@ namespace osftde::hal {
 
 // Which limit a sample is beyond (SafetyEnvelope::beyond).
 enum class JointLimitCrossing { none = 0, position, velocity };
+// The contact force against its limit (SafetyEnvelope::beyond_force).
+enum class ForceCrossing { none = 0, over_limit, sensor_lost };
 
 template <typename Scalar, int N>
 struct SafetyEnvelope {
@@ -56,6 +61,10 @@ struct SafetyEnvelope {
   Vec<Scalar, N> position_margin = Vec<Scalar, N>::Constant(kUnstated);  // the shield's zone [rad] (0: off)
   Scalar velocity_margin = Scalar(0.8);  // the velocity shield starts at this fraction of velocity_limit
   Scalar barrier = Scalar(0.5);          // the braking torque at a limit, as a fraction of `limit`
+  // |f| of the force/torque sensor's reading [N] the supervisor allows. +inf
+  // (the default): not monitored, for an arm without a sensor. A stated limit
+  // needs the sensor: a sample without a usable reading then stops too.
+  Scalar force_limit = std::numeric_limits<Scalar>::infinity();
 
   // Every limit stated: torques and velocities finite and positive; the range
   // not NaN, min < max, margins finite, >= 0 and leaving the two zones apart;
@@ -63,6 +72,7 @@ struct SafetyEnvelope {
   bool valid() const {
     if (!(velocity_margin > Scalar(0) && velocity_margin < Scalar(1) && barrier > Scalar(0) && barrier <= Scalar(1)))
       return false;
+    if (!(force_limit > Scalar(0))) return false;  // NaN, zero or negative
     for (int j = 0; j < N; ++j) {
       const bool torque = std::isfinite(limit(j)) && limit(j) > 0 && std::isfinite(rate_limit(j)) && rate_limit(j) > 0;
       const bool velocity = std::isfinite(velocity_limit(j)) && velocity_limit(j) > 0;
@@ -82,6 +92,14 @@ struct SafetyEnvelope {
     for (int j = 0; j < N; ++j)
       if (std::fabs(m.qd(j)) > velocity_limit(j)) return JointLimitCrossing::velocity;
     return JointLimitCrossing::none;
+  }
+
+  // The contact force: over the stated limit, or no usable reading while one
+  // is stated (invalid, or NaN/inf: the sensor is lost); none when no limit is.
+  ForceCrossing beyond_force(const WrenchMeasurement<Scalar>& w) const {
+    if (!(force_limit < std::numeric_limits<Scalar>::infinity())) return ForceCrossing::none;
+    if (!w.valid || !all_finite(w.force)) return ForceCrossing::sensor_lost;
+    return w.force.norm() > force_limit ? ForceCrossing::over_limit : ForceCrossing::none;
   }
 
   // The joint-limit shield (the head of this file). A joint outside every

@@ -36,10 +36,12 @@
 // and set beside the target.
 #pragma once
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "osftde/hal/control_task.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 
 namespace osftde::sim {
@@ -89,6 +91,11 @@ struct ContactScenarioOptions {
   // Safety of the run: a true normal force beyond this counts as a failure of
   // the row (the table would be damaged); the run goes on to its end.
   double force_alarm = 100.0;           // [N]
+  // The loop's contact-force supervisor (hal::SafetyEnvelope::force_limit): +inf
+  // (the table's runs) lets every law show what it does; a stated limit stops
+  // the task (contact_force_limit). `force_sensor` false: no sensor on the flange.
+  double force_limit = INFINITY;        // [N]
+  bool force_sensor = true;
 
   double impedance_damping() const;
   double end_time() const { return slide_start + circle_ramp + scored_circles * circle_period; }
@@ -115,6 +122,7 @@ struct ContactCaseResult {
   int substeps = 0;
   bool faulted = false;
   bool safe_stop = false;
+  hal::SafeStopReason stop_reason = hal::SafeStopReason::none;
   bool force_alarm = false;
   // One row per control step (columns()).
   std::vector<std::vector<double>> rows;

@@ -17,6 +17,7 @@ namespace osftde::sim {
 // What the loop itself reports after a run.
 struct InProcessRunStats {
   bool safe_stop = false;                     // the control task latched a safe stop
+  hal::SafeStopReason stop_reason = hal::SafeStopReason::none;  // and why
   hal::LoopCounters loop{};                   // ticks, overruns, skipped ticks
   hal::LatencyHistogram<> wakeup_latency{};   // meaningful with real-time pacing
   hal::LatencyHistogram<> control_compute{};  // control task incl. the in-process plant step
@@ -43,6 +44,7 @@ InProcessRunStats run_in_process_loop(Clock& clock, Plant& plant, Controller& co
       hal::run_control_loop(clock, bus, controller, schedule, tc, ticks, references_at, every_cycle, trace, report);
   InProcessRunStats stats;
   stats.safe_stop = s.stop_reason != hal::SafeStopReason::none;
+  stats.stop_reason = s.stop_reason;
   stats.loop = s.loop;
   stats.wakeup_latency = s.wakeup_latency;
   stats.control_compute = s.control_compute;
