@@ -411,6 +411,39 @@ TEST(MasterWithEmulator, ADriveWhoseHeartbeatIsLostIsNotWaitedForInCollect) {
   CHECK(master.drives().link_lost);
 }
 
+TEST(MasterWithEmulator, HeartbeatsQueuedWhileTheMasterWasLateAreReadBeforeTheConsumerJudges) {
+  // The master is held off for 400 ms after a cycle (more than its 250 ms
+  // consumer time) while the drives run on and queue their heartbeats for
+  // it: its next poll() reads them before it judges, so no live drive is
+  // lost. Drive 2, silent from the start of the stall, is lost all the same.
+  Rig rig;
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  master.request(hal::DriveRequest::enable);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  for (int k = 0; k < 20; ++k) {
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    CHECK(master.collect(t + 5 * kNsPerMs) == hal::BusResult::ok || k < 2);
+    master.write(zero);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+  }
+  CHECK(master.drives().all_enabled);
+  rig.schedule(2, sim::FaultSpec::Kind::silence);
+  for (int ms = 0; ms < 400; ++ms) {  // the stall: the drives' time goes on, the master reads nothing
+    rig.can.advance(kNsPerMs);
+    rig.emulator.service(rig.can.now());
+  }
+  CHECK(rig.fw->pending() >= 2 * 7);  // drives 0 and 1: a heartbeat every 50 ms
+  master.poll(rig.can.now());
+  CHECK_EQUAL(0u, rig.fw->pending());
+  CHECK_FALSE(master.drive(0).heartbeat_lost);
+  CHECK_FALSE(master.drive(1).heartbeat_lost);
+  CHECK(master.drive(2).heartbeat_lost);
+  CHECK_EQUAL(1u, master.stats().heartbeat_timeouts);
+}
+
 // Drives enabled, then asked to quick-stop with option 6 (ramp, then stay in
 // quick stop active): the state a stop timeout leaves them in.
 static void run_into_quick_stop(Rig& rig, hal::canopen::CanOpenMaster& master) {

@@ -373,8 +373,11 @@ class Timeline:
         length that arrived after SYNC k and before its first RPDO after it (it writes right after the
         collect returns) -- and, when the collect timed out, before its deadline, which is
         `collect_timeout` [s] after it began, a little after the SYNC went out. What arrived between that
-        RPDO and SYNC k+1 it drained and discarded (still updating its view of the drives' states). So
-        per cycle: "missing" = the (node, "TPDO1"|"TPDO2") not in before the RPDO (surely missed),
+        RPDO and SYNC k+1 it drained and discarded (still updating its view of the drives' states) --
+        unless it arrived after that drain and before the SYNC went out (the two are not one step): then
+        collect k+1 takes it, a late TPDO of cycle k completing cycle k+1 (a stale sample). So per
+        cycle: "missing" = the (node, "TPDO1"|"TPDO2") not in between the previous cycle's RPDO and
+        this one's (surely missed),
         "missing_by_deadline" = those not in by SYNC + collect_timeout (missed unless the deadline was
         later than that), "extra" = surplus TPDOs (late ones of earlier cycles) in the window. SYNCs
         before `first_sync` are not the firmware's, nor those before its first RPDO (bring-up's: the
@@ -384,6 +387,7 @@ class Timeline:
         its loop either: the last one of its shutdown."""
         want = [(n, p) for n in nodes for p in ("TPDO1", "TPDO2")]
         out, k, seen, by_deadline, extra, collecting, t_sync = {}, 0, set(), set(), 0, False, 0.0
+        before_sync, window = set(), set()  # TPDOs after the last cycle's RPDO, before this SYNC; after it
         written = False  # an RPDO went out: the loop runs
 
         def close():  # at the cycle's first RPDO
@@ -395,21 +399,28 @@ class Timeline:
             if can_id == SYNC and not written:
                 k = kk
             elif can_id == SYNC:
-                k, seen, by_deadline, extra, collecting, t_sync = kk, set(), set(), 0, True, t
+                k, seen, window, by_deadline, extra, collecting, t_sync = kk, before_sync, set(), set(), 0, True, t
+                before_sync = set()
             elif RPDO1 < can_id <= RPDO1 + 0x7F:
                 written = True
                 if collecting:
                     close()
                 collecting = False
-            elif collecting and (TPDO1 < can_id <= TPDO1 + 0x7F or TPDO2 < can_id <= TPDO2 + 0x7F):
+            elif TPDO1 < can_id <= TPDO1 + 0x7F or TPDO2 < can_id <= TPDO2 + 0x7F:
                 n = can_id & 0x7F
                 pdo = "TPDO1" if can_id < TPDO2 else "TPDO2"
-                if n in nodes and len(d) == (tpdo1_len if pdo == "TPDO1" else tpdo2_len):
-                    if (n, pdo) in seen:
-                        extra += 1
-                    seen.add((n, pdo))
-                    if collect_timeout is None or t <= t_sync + collect_timeout:
-                        by_deadline.add((n, pdo))
+                if not (n in nodes and len(d) == (tpdo1_len if pdo == "TPDO1" else tpdo2_len)):
+                    continue
+                if not collecting:
+                    if written:
+                        before_sync.add((n, pdo))
+                    continue
+                if (n, pdo) in window:
+                    extra += 1
+                window.add((n, pdo))
+                seen.add((n, pdo))
+                if collect_timeout is None or t <= t_sync + collect_timeout:
+                    by_deadline.add((n, pdo))
         return out
 
     def sync_of_rpdo_after(self, t):

@@ -499,6 +499,14 @@ BusResult CanOpenMaster::write(const double* torque) {
 }
 
 void CanOpenMaster::poll(TimeNs) {
+  // Once the drives run: every frame already received is read before the
+  // consumer judges. After the master itself was late (its thread held off,
+  // the cycle's TPDOs in and the drives' later heartbeats still queued behind
+  // them), a heartbeat that came in time is waiting here, not lost. Nothing
+  // waits. (During bring-up, bring_up() reads the bus every tick and owns
+  // the failures its frames can cause.)
+  if (phase_ == Phase::done)
+    for (int b = 0; b < config_.buses; ++b) drain(now(), b, false);
   const TimeNs t = now();
   if (t - last_master_heartbeat_ >= config_.master_heartbeat_ms * kNsPerMs) {
     last_master_heartbeat_ = t;

@@ -23,7 +23,9 @@
 // passes, handling heartbeats, EMCY and late SDO answers on the way; write()
 // sends each drive's RPDO (controlword for the requested state, target torque
 // in per mille of rated torque). poll() (slow rate) produces the firmware's
-// heartbeat and checks the drives' heartbeats and every bus's state.
+// heartbeat and checks the drives' heartbeats (after reading every frame
+// already received: a heartbeat counts from when the master reads it) and
+// every bus's state.
 //
 // Nothing allocates after construction; nothing throws; every failure is a
 // state with a message (error()).
