@@ -368,6 +368,13 @@ class Timeline:
         when it arrives late, after the next SYNC."""
         return [(t, k, d) for t, k, can_id, d in self.frames if can_id == TPDO1 + node]
 
+    # How long before the master's deadline a TPDO's capture stamp must be for the master surely to
+    # have read it in time: vcan stamps a frame when its sender queues it, and the frame reaches the
+    # master's socket when the guest's receive softirq runs, which in the loaded TCG guest can be a
+    # millisecond or more later (seen: a collect whose last TPDO was stamped 14.4 ms after its SYNC,
+    # counted complete by a 15 ms reconstruction, timed out in the firmware).
+    DEADLINE_MARGIN = 0.005
+
     def collects(self, nodes, collect_timeout=None, tpdo1_len=6, tpdo2_len=4, first_sync=1):
         """The master's view of each SYNC cycle k, reconstructed: it collected the TPDOs of the right
         length that arrived after SYNC k and before its first RPDO after it (it writes right after the
@@ -378,8 +385,9 @@ class Timeline:
         collect k+1 takes it, a late TPDO of cycle k completing cycle k+1 (a stale sample). So per
         cycle: "missing" = the (node, "TPDO1"|"TPDO2") not in between the previous cycle's RPDO and
         this one's (surely missed),
-        "missing_by_deadline" = those not in by SYNC + collect_timeout (missed unless the deadline was
-        later than that), "extra" = surplus TPDOs (late ones of earlier cycles) in the window. SYNCs
+        "missing_by_deadline" = those not in by SYNC + collect_timeout - DEADLINE_MARGIN (maybe missed:
+        the deadline is a little later than that, a frame reaches the master a little after its stamp),
+        "extra" = surplus TPDOs (late ones of earlier cycles) in the window. SYNCs
         before `first_sync` are not the firmware's, nor those before its first RPDO (bring-up's: the
         drives' first cycle in operational, before 0x6061 is read back; the tick that ends bring-up
         writes the first RPDO without a SYNC of its own, and its collect waits for nothing). A SYNC
@@ -419,7 +427,7 @@ class Timeline:
                     extra += 1
                 window.add((n, pdo))
                 seen.add((n, pdo))
-                if collect_timeout is None or t <= t_sync + collect_timeout:
+                if collect_timeout is None or t <= t_sync + collect_timeout - self.DEADLINE_MARGIN:
                     by_deadline.add((n, pdo))
         return out
 
