@@ -249,12 +249,12 @@ ContactCaseResult run_press_and_slide(ContactController which, GaussModelError e
     const StepStatus status = task.last_status();
     if (is_fault(status)) res.faulted = true;
     if (status == StepStatus::torque_saturated) ++res.saturated_steps;
-    const auto contact = plant.contact();
+    forward_kinematics(models.plant, plant.q(), kin);  // the plant's model: its contact from these
+    const auto contact = plant.contact_state(kin, plant.qd());
     const double fn = contact.force.normal_force;
     const Vec3<double> x = contact.point.position;
     TaskReference<double, 3> r;
     refer(t, r);
-    forward_kinematics(models.plant, plant.q(), kin);
     const double measured = base_normal_force(kin.tool_rotation, task.last_sample().wrench);
     if (fn > 0.0 && res.first_contact_s < 0.0) res.first_contact_s = t;
     if (cycle++ % 10 == 0)
@@ -328,7 +328,7 @@ FidelityResult run_impedance_fidelity(ContactController which, GaussModelError e
   double stated_mass = 0.0;
   // The wall touches the tool at the start (depth 0), frictionless.
   Plant plant = contact_plant(models, o, table_contact(o, start(2), f.wall_stiffness, f.wall_damping, 0.0), stated_mass);
-  const double end_time = f.ramp_time + f.duration;
+  const double end_time = f.window_end();
   auto refer = [&](double t, TaskReference<double, 3>& r) {
     r.position = start;
     r.velocity.setZero();
@@ -346,7 +346,7 @@ FidelityResult run_impedance_fidelity(ContactController which, GaussModelError e
   };
   // Per cycle: z_d - z, z-dot_d - z-dot, z-ddot_d, z-dot and F_e,z (true) on the window.
   std::vector<double> e, ed, add, zd, fe;
-  const double from = f.ramp_time + 0.5;
+  const double from = f.window_start();
   auto each = [&](const Vec<double, 7>&, auto&, const auto& task) {
     const double t = plant.time();
     if (is_fault(task.last_status())) res.faulted = true;
@@ -454,7 +454,7 @@ bool write_contact_json(std::FILE* f, const std::vector<ContactCaseResult>& rows
                "\"frequency_hz\": [%.2f, %.2f, %.2f], \"fit\": \"least squares of (19) along the normal, "
                "z-ddot by central differences, true contact force\"},\n  \"target\": {\"inertia\": %.4f, "
                "\"damping\": %.4f, \"stiffness\": %.2f},\n  \"rows\": [\n",
-               fo.wall_stiffness, fo.wall_damping, fo.preload_depth, fo.ramp_time + 0.5, fo.ramp_time + fo.duration,
+               fo.wall_stiffness, fo.wall_damping, fo.preload_depth, fo.window_start(), fo.window_end(),
                fo.amplitude[0], fo.amplitude[1], fo.amplitude[2], fo.frequency[0], fo.frequency[1], fo.frequency[2],
                o.impedance_mass, o.impedance_damping(), o.impedance_stiffness);
   for (std::size_t i = 0; i < fidelity.size(); ++i) {

@@ -117,6 +117,12 @@ Vec<Scalar, Task::dim> task_interaction_force(const BaseWrench<Scalar>& w) {
   }
 }
 
+// n is a unit normal (finite, |n| = 1 to 1e-6).
+template <typename Scalar, int M>
+bool unit_normal(const Vec<Scalar, M>& n) {
+  return all_finite(n) && std::abs(static_cast<double>(n.norm()) - 1.0) < 1e-6;
+}
+
 // A task's settings make sense: position always; the other modes only on a
 // task that takes a wrench, with a finite, symmetric positive definite
 // Lambda_id, finite B_id, K_id and F_eid; hybrid only where allowed
@@ -130,11 +136,9 @@ bool task_interaction_valid(const TaskInteraction<Scalar, M>& ia, bool hybrid_al
     if (ia.mode == TaskMode::position) return true;
     if (ia.mode == TaskMode::hybrid) {
       if (!hybrid_allowed || !std::is_same_v<Task, ToolPositionTask>) return false;
-      if (!all_finite(ia.constraint_normal) || !std::isfinite(static_cast<double>(ia.normal_force))) return false;
-      return std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6;
+      return std::isfinite(static_cast<double>(ia.normal_force)) && unit_normal(ia.constraint_normal);
     }
-    if (ia.mode == TaskMode::implicit_force && !ia.constraint_normal.isZero(0) &&
-        !(all_finite(ia.constraint_normal) && std::abs(static_cast<double>(ia.constraint_normal.norm()) - 1.0) < 1e-6))
+    if (ia.mode == TaskMode::implicit_force && !ia.constraint_normal.isZero(0) && !unit_normal(ia.constraint_normal))
       return false;  // n: zero (force control in every direction) or unit
     const auto& z = ia.impedance;
     if (!all_finite(z.inertia) || !all_finite(z.damping) || !all_finite(z.stiffness) || !all_finite(ia.desired_force))
@@ -153,6 +157,18 @@ bool interactions_valid(const TaskInteractions<Scalar, Tasks...>& all, bool hybr
 template <typename Scalar, typename... Tasks>
 bool interactions_read_wrench(const TaskInteractions<Scalar, Tasks...>& all) {
   return std::apply([](const auto&... ia) { return (ia.reads_wrench() || ...); }, all);
+}
+
+// What a controller keeps of its interaction settings' check, in its
+// constructor and set_interaction() alike.
+struct InteractionCheck {
+  bool valid = false;         // interactions_valid: every step latches fault_invalid_model if not
+  bool reads_wrench = false;  // some task reads the measured wrench
+};
+
+template <typename Scalar, typename... Tasks>
+InteractionCheck check_interactions(const TaskInteractions<Scalar, Tasks...>& all, bool hybrid_allowed) {
+  return {interactions_valid<Scalar, Tasks...>(all, hybrid_allowed), interactions_read_wrench<Scalar, Tasks...>(all)};
 }
 
 // A wrench a controller can use: valid this cycle and finite.

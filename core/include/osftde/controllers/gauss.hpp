@@ -79,8 +79,7 @@ class GaussController : public ControllerBase<Model, Tasks...> {
   explicit GaussController(const Config& config)
       : Base(config.torque_limit),
         config_(config),
-        interaction_valid_(interactions_valid<Scalar, Tasks...>(config.interaction, /*hybrid_allowed=*/true)),
-        reads_wrench_(interactions_read_wrench<Scalar, Tasks...>(config.interaction)) {
+        interaction_check_(check_interactions<Scalar, Tasks...>(config.interaction, kHybridAllowed)) {
     prepare_task_context(config_.model, context_);
   }
 
@@ -90,8 +89,7 @@ class GaussController : public ControllerBase<Model, Tasks...> {
   // checks them: settings a task cannot take latch fault_invalid_model.
   void set_interaction(const TaskInteractions<Scalar, Tasks...>& interaction) {
     config_.interaction = interaction;
-    interaction_valid_ = interactions_valid<Scalar, Tasks...>(interaction, /*hybrid_allowed=*/true);
-    reads_wrench_ = interactions_read_wrench<Scalar, Tasks...>(interaction);
+    interaction_check_ = check_interactions<Scalar, Tasks...>(interaction, kHybridAllowed);
   }
   const Context& context() const { return context_; }
 
@@ -144,8 +142,8 @@ class GaussController : public ControllerBase<Model, Tasks...> {
 
   using Base::guard_;
   Config config_;
-  bool interaction_valid_;
-  bool reads_wrench_;
+  static constexpr bool kHybridAllowed = true;  // the constraint of (43)-(46)
+  InteractionCheck interaction_check_;          // of Config::interaction
   Context context_{};
 };
 
@@ -154,18 +152,18 @@ template <typename Model, typename... Tasks>
 auto GaussController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs,
                                             const WrenchMeasurement<Scalar>& wrench) -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
-  if (!interaction_valid_) {
+  if (!interaction_check_.valid) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }
   if (!this->admit(m, refs, out)) return out;
-  if (reads_wrench_ && !wrench_usable(wrench)) {
+  if (interaction_check_.reads_wrench && !wrench_usable(wrench)) {
     guard_.trip(StepStatus::fault_invalid_measurement, out);
     return out;
   }
   update_task_context(config_.model, m.q, m.qd, /*with_jdot_qdot=*/true, context_);
   const BaseWrench<Scalar> base_wrench =
-      reads_wrench_ ? wrench_at_task_point(context_, config_.sensor, wrench) : BaseWrench<Scalar>{};
+      interaction_check_.reads_wrench ? wrench_at_task_point(context_, config_.sensor, wrench) : BaseWrench<Scalar>{};
 
   Mat<Scalar, K, N> a;  // A = J (29)
   Vec<Scalar, K> b;     // b (30)

@@ -211,8 +211,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
                                                : valid_nominal_inertia_inverse(config.nominal_inertia_inverse,
                                                                                nominal_inertia_)),
         estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)),
-        interaction_valid_(interactions_valid<Scalar, Tasks...>(config.interaction, /*hybrid_allowed=*/false)),
-        reads_wrench_(interactions_read_wrench<Scalar, Tasks...>(config.interaction)) {
+        interaction_check_(check_interactions<Scalar, Tasks...>(config.interaction, kHybridAllowed)) {
     prepare_task_context(config_.kinematics, stack_.context);
   }
 
@@ -235,8 +234,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   // checks them: settings a task cannot take latch fault_invalid_model.
   void set_interaction(const TaskInteractions<Scalar, Tasks...>& interaction) {
     config_.interaction = interaction;
-    interaction_valid_ = interactions_valid<Scalar, Tasks...>(interaction, /*hybrid_allowed=*/false);
-    reads_wrench_ = interactions_read_wrench<Scalar, Tasks...>(interaction);
+    interaction_check_ = check_interactions<Scalar, Tasks...>(interaction, kHybridAllowed);
   }
   const Stack& stack() const { return stack_; }
   // The last step's torque before the clamp (telemetry: what the limit took off).
@@ -410,8 +408,8 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   bool have_estimate_ = false;                                          // Q's states hold the last step's estimate
   int cell_ = -1;                                                       // the schedule's cell in use
   long switches_ = 0;
-  bool interaction_valid_;                                              // Config::interaction is usable
-  bool reads_wrench_;                                                   // some task reads the measured wrench
+  static constexpr bool kHybridAllowed = false;                         // hybrid is the Gauss law's only
+  InteractionCheck interaction_check_;                                  // of Config::interaction
 };
 
 // Defined out of the class (not inline), so that the configurations compiled
@@ -421,7 +419,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
                                              const StepInterval<Scalar, N>& since,
                                              const WrenchMeasurement<Scalar>& wrench) -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
-  if (!nominal_inertia_valid_ || !interaction_valid_) {
+  if (!nominal_inertia_valid_ || !interaction_check_.valid) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }
@@ -429,7 +427,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
     have_history_ = false;
     return out;
   }
-  if (reads_wrench_ && !wrench_usable(wrench)) {
+  if (interaction_check_.reads_wrench && !wrench_usable(wrench)) {
     guard_.trip(StepStatus::fault_invalid_measurement, out);
     have_history_ = false;
     return out;
@@ -440,7 +438,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
   stack_.load_jacobians();
   stack_.hierarchy.update(nominal_inertia_inverse_);
   const BaseWrench<Scalar> base_wrench =
-      reads_wrench_ ? wrench_at_task_point(stack_.context, config_.sensor, wrench) : BaseWrench<Scalar>{};
+      interaction_check_.reads_wrench ? wrench_at_task_point(stack_.context, config_.sensor, wrench) : BaseWrench<Scalar>{};
 
   // The interval since the last sample: k L. An interval the estimate cannot
   // bridge (or a malformed one) drops the history: this step starts afresh.

@@ -51,14 +51,14 @@ class OveractuatedController {
     PseudoInverseSettings<Scalar> pseudo_inverse{};
   };
 
-  // A D that is not finite or a metric that is not positive and finite makes
-  // every step latch fault_invalid_model.
+  // A D that is not finite, a metric that is not positive and finite or
+  // actuator limits not stated make every step latch fault_invalid_model.
   explicit OveractuatedController(const Config& config)
       : config_(config),
         guard_(config.actuator_limit),
         metric_inverse_sqrt_(config.metric.cwiseSqrt().cwiseInverse().asDiagonal()),
         valid_(all_finite(config.actuation) && all_finite(config.pretension) && all_finite(config.metric) &&
-               (config.metric.array() > Scalar(0)).all()) {}
+               (config.metric.array() > Scalar(0)).all() && guard_.limits_stated()) {}
 
   const Config& config() const { return config_; }
   void reset() { guard_.reset(); }
@@ -82,7 +82,7 @@ auto OveractuatedController<Model, P>::step(const JointMeasurement<Scalar, N>& m
     guard_.trip(guard_.fault(), out);
     return out;
   }
-  if (!valid_ || !guard_.limits_stated()) {
+  if (!valid_) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }

@@ -137,10 +137,14 @@ struct FidelityOptions {
   double wall_damping = 20.0;            // [N s/m]
   double preload_depth = 0.02;           // the reference's mean depth behind the surface [m]
   double ramp_time = 0.5;                // preload ramp [s]
-  double duration = 4.0;                 // identified window after the ramp [s]
+  double settle_time = 0.5;              // after the ramp, before the identified window [s]
+  double duration = 4.0;                 // from the ramp's end to the window's end [s]
   // The reference's oscillation along the normal: amplitude [m] at frequency [Hz].
   double amplitude[3] = {0.003, 0.002, 0.001};
   double frequency[3] = {0.5, 2.0, 6.0};
+
+  double window_start() const { return ramp_time + settle_time; }
+  double window_end() const { return ramp_time + duration; }
 };
 
 struct FidelityResult {

@@ -151,6 +151,15 @@ class RigidBodyPlant {
     forward_kinematics(config_.model, q, kin);
     return contact_state(kin, qd);
   }
+  // The same from the kinematics at q (a caller that has them already).
+  ContactState contact_state(const Kinematics& kin, const Vec<Scalar, N>& qd) const {
+    ContactState c;
+    c.point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
+    if (!config_.contact.enabled) return c;  // no surface: no force
+    const Vec3<Scalar> v = c.point.jacobian * qd;
+    c.force = contact_force(config_.contact, c.point.position, v, anchor_);
+    return c;
+  }
   // Now (the anchor as it stands).
   ContactState contact() const { return contact_state(q_, qd_); }
   // The friction spring's anchor on the plane (contact.hpp).
@@ -186,14 +195,6 @@ class RigidBodyPlant {
   [[gnu::noinline]] Vec<Scalar, N> contact_dynamics(const Vec<Scalar, N>& q, const Vec<Scalar, N>& qd,
                                                     const Vec<Scalar, N>& tau) const;
   [[gnu::noinline]] void contact_step(const Vec<Scalar, N>& tau);
-  ContactState contact_state(const Kinematics& kin, const Vec<Scalar, N>& qd) const {
-    ContactState c;
-    c.point = contact_point(flange_frame(config_.model, kin), config_.contact.tool_offset);
-    if (!config_.contact.enabled) return c;  // no surface: no force
-    const Vec3<Scalar> v = c.point.jacobian * qd;
-    c.force = contact_force(config_.contact, c.point.position, v, anchor_);
-    return c;
-  }
 
   Config config_;
   Vec<Scalar, N> q_ = Vec<Scalar, N>::Zero();
