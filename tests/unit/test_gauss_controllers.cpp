@@ -4,6 +4,9 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
 
 #include "alloc_counter.hpp"
 #include "osftde/controllers/gauss.hpp"
@@ -162,6 +165,64 @@ TEST(GaussController, SingularPostureGivesBoundedContinuousTorqueOnBothSides) {
     }
     torque_at(0.6, &st);  // well away: the exact law
     CHECK_TRUE(st == StepStatus::ok || st == StepStatus::torque_saturated);
+  }
+}
+
+// The conditioning each metric reports against the singular values of the
+// matrix its law pseudo-inverts, by an SVD: X = J (31), J M^-1/2 (32, the
+// Gram matrix J M^-1 J^T), J M^-1 (33), J M^-1 S (torque limits). Away from
+// singular postures the Cholesky path's bound 1 / (sum sigma^-2 sum sigma^2);
+// at the stretched 3-DOF arm below the damping threshold, 1e-6.
+TEST(GaussController, ConditioningIsThatOfTheMatrixTheMetricInverts) {
+  std::mt19937 rng(35);
+  for (int trial = 0; trial < 3; ++trial) {
+    PandaState s(rng);
+    JointMeasurement<double, 7> m;
+    m.q = s.q;
+    m.qd = s.qd;
+    const auto refs = some_reference(rng, s);
+    const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
+    const Eigen::LLT<Mat<double, 7, 7>> minv_llt(s.inertia_inverse);
+    for (GaussMetric metric : kMetrics) {
+      Mat<double, 3, 7> x;
+      switch (metric) {
+        case GaussMetric::inverse_inertia_squared: x = j; break;
+        case GaussMetric::inverse_inertia: x = j * Mat<double, 7, 7>(minv_llt.matrixL()); break;  // X X^T = J M^-1 J^T
+        case GaussMetric::identity: x = j * s.inertia_inverse; break;
+        case GaussMetric::inverse_torque_limit:
+          x = j * s.inertia_inverse * test::kPandaTorqueLimit.cwiseSqrt().asDiagonal();
+          break;
+      }
+      const Vec<double, 3> sigma = Eigen::JacobiSVD<Mat<double, 3, 7>>(x).singularValues();
+      const double expected = 1.0 / (sigma.cwiseAbs2().cwiseInverse().sum() * sigma.squaredNorm());
+      PandaGauss::Config c;
+      c.model = s.model;
+      c.metric = metric;
+      std::get<0>(c.gains) = position_gains();
+      c.posture = panda_posture();
+      c.torque_limit = test::kPandaTorqueLimit;
+      PandaGauss g(c);
+      const auto out = g.step(m, refs);
+      CHECK_TRUE(expected > 1e-6 && expected <= 1.0 / 3.0);
+      CHECK_TRUE(std::abs(out.conditioning - expected) < 1e-9 * expected);
+    }
+  }
+  using PlanarGauss = GaussController<PlanarChain<double, 3>, EndEffectorPositionTask>;
+  for (GaussMetric metric : kMetrics) {
+    PlanarGauss::Config c;
+    c.model = paper_3dof_arm<double>();
+    c.metric = metric;
+    c.torque_limit = Vec<double, 3>::Constant(200.0);
+    PlanarGauss g(c);
+    JointMeasurement<double, 3> m;
+    std::tuple<TaskReference<double, 2>> refs;
+    std::get<0>(refs).position = Vec<double, 2>(0.3, 1.2);
+    m.q = Vec<double, 3>(0.3, 1e-5, -1e-5);  // next to the stretched arm
+    const auto near = g.step(m, refs);
+    CHECK_TRUE(near.conditioning >= 0.0 && near.conditioning < 1e-6);
+    CHECK_TRUE(near.status == StepStatus::singular_task || near.status == StepStatus::torque_saturated);
+    m.q = Vec<double, 3>(0.3, 0.6, -0.6);  // bent: the exact law
+    CHECK_TRUE(g.step(m, refs).conditioning > 1e-4);
   }
 }
 

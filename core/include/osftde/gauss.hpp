@@ -153,9 +153,10 @@ template <typename Scalar, int N, int K>
 int resolved_acceleration_control_law(const Mat<Scalar, N, N>& inertia, const Mat<Scalar, N, N>& inertia_inverse,
                                       const Mat<Scalar, K, N>& jacobian, const Vec<Scalar, K>& b,
                                       const Vec<Scalar, N>& u0, const Vec<Scalar, N>& c_plus_g, Vec<Scalar, N>& u,
-                                      const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>()) {
+                                      const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>(),
+                                      Scalar* conditioning = nullptr) {
   Mat<Scalar, N, K> j_pinv;
-  const int damped = damped_pseudo_inverse<Scalar, K, N>(jacobian, j_pinv, pinv);
+  const int damped = damped_pseudo_inverse<Scalar, K, N>(jacobian, j_pinv, pinv, conditioning);
   const Vec<Scalar, N> z = inertia_inverse * u0;
   const Vec<Scalar, N> joint_acceleration = j_pinv * (b - jacobian * z) + z;
   u = inertia * joint_acceleration + c_plus_g;  // (31)
@@ -171,10 +172,11 @@ template <typename Scalar, int N, int K>
 int operational_space_control_law(const Mat<Scalar, N, N>& inertia_inverse, const Mat<Scalar, K, N>& jacobian,
                                   const Vec<Scalar, K>& b, const Vec<Scalar, N>& u0, const Vec<Scalar, N>& c_plus_g,
                                   Vec<Scalar, N>& u,
-                                  const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>()) {
+                                  const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>(),
+                                  Scalar* conditioning = nullptr) {
   const Mat<Scalar, N, K> minv_jt = inertia_inverse * jacobian.transpose();
   Mat<Scalar, K, K> lambda;
-  const int dropped = damped_gram_inverse<Scalar, K>(jacobian * minv_jt, lambda, pinv);
+  const int dropped = damped_gram_inverse<Scalar, K>(jacobian * minv_jt, lambda, pinv, conditioning);
   const Vec<Scalar, K> force = lambda * (b - minv_jt.transpose() * u0);  // Lambda (b - J M^-1 u0)
   u = jacobian.transpose() * force + u0 + c_plus_g;                     // (32)
   return dropped;
@@ -187,10 +189,11 @@ template <typename Scalar, int N, int K>
 int identity_metric_control_law(const Mat<Scalar, N, N>& inertia_inverse, const Mat<Scalar, K, N>& jacobian,
                                 const Vec<Scalar, K>& b, const Vec<Scalar, N>& u1, const Vec<Scalar, N>& c_plus_g,
                                 Vec<Scalar, N>& u,
-                                const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>()) {
+                                const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>(),
+                                Scalar* conditioning = nullptr) {
   const Mat<Scalar, K, N> j_minv = jacobian * inertia_inverse;
   Mat<Scalar, N, K> j_minv_pinv;
-  const int damped = damped_pseudo_inverse<Scalar, K, N>(j_minv, j_minv_pinv, pinv);
+  const int damped = damped_pseudo_inverse<Scalar, K, N>(j_minv, j_minv_pinv, pinv, conditioning);
   u = u1 + j_minv_pinv * (b + j_minv * (c_plus_g - u1));  // (33)
   return damped;
 }
@@ -203,12 +206,13 @@ int torque_limit_metric_control_law(const Mat<Scalar, N, N>& inertia_inverse, co
                                     const Vec<Scalar, K>& b, const Vec<Scalar, N>& u1,
                                     const Vec<Scalar, N>& c_plus_g, const Vec<Scalar, N>& torque_limit,
                                     Vec<Scalar, N>& u,
-                                    const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>()) {
+                                    const PseudoInverseSettings<Scalar>& pinv = PseudoInverseSettings<Scalar>(),
+                                    Scalar* conditioning = nullptr) {
   const Vec<Scalar, N> s = torque_limit.cwiseSqrt();
   const Mat<Scalar, K, N> j_minv = jacobian * inertia_inverse;
   const Mat<Scalar, K, N> weighted = j_minv * s.asDiagonal();
   Mat<Scalar, N, K> weighted_pinv;
-  const int damped = damped_pseudo_inverse<Scalar, K, N>(weighted, weighted_pinv, pinv);
+  const int damped = damped_pseudo_inverse<Scalar, K, N>(weighted, weighted_pinv, pinv, conditioning);
   u = u1 + s.asDiagonal() * (weighted_pinv * (b + j_minv * (c_plus_g - u1)));
   return damped;
 }

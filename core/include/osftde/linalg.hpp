@@ -155,20 +155,29 @@ int damped_gram_inverse_with(const Mat<Scalar, P, P>& gram, Scalar eps_squared, 
 }
 
 // eps from the settings: eps^2 = max(relative_threshold^2 trace(G), absolute_threshold^2),
-// trace(G) = |A|_F^2. A zero (or NaN) G has G^# = 0.
+// trace(G) = |A|_F^2. A zero (or NaN) G has G^# = 0. `conditioning` (telemetry,
+// if asked for): the smallest eigenvalue's bound above over trace(G), i.e.
+// sigma_min^2 / |A|_F^2 (on the fast path 1 / (trace(G^-1) trace(G)), at most
+// P times smaller), in [0, 1/P]: the inverse is damped below
+// relative_threshold^2 (1e-6), 0 at rank loss or for a zero or NaN G. The
+// same figure as damped_task_inertia's while its floor does not act.
 template <typename Scalar, int P>
 int damped_gram_inverse(const Mat<Scalar, P, P>& gram, Mat<Scalar, P, P>& gram_inv,
-                        const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
+                        const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>(),
+                        Scalar* conditioning = nullptr) {
   const Scalar trace = gram.trace();
   if (!all_finite(gram) || !(trace > Scalar(0))) {  // NaN/inf, or A = 0
     gram_inv.setZero();
+    if (conditioning != nullptr) *conditioning = Scalar(0);
     return P;
   }
   const Scalar eps_relative_squared = settings.relative_threshold * settings.relative_threshold * trace;
   const Scalar eps_absolute_squared = settings.absolute_threshold * settings.absolute_threshold;
   const Scalar eps_squared = eps_relative_squared > eps_absolute_squared ? eps_relative_squared : eps_absolute_squared;
   Scalar smallest;
-  return damped_gram_inverse_with<Scalar, P>(gram, eps_squared, gram_inv, smallest);
+  const int damped = damped_gram_inverse_with<Scalar, P>(gram, eps_squared, gram_inv, smallest);
+  if (conditioning != nullptr) *conditioning = smallest / trace;
+  return damped;
 }
 
 // The task inertia of OSFTDE eq. (12), Lambda_i = (J_i A^-1 J_i^T)^-1, damped
@@ -211,12 +220,15 @@ int damped_task_inertia(const Mat<Scalar, M, M>& lambda_inverse, Scalar referenc
 // Damped Moore-Penrose pseudo-inverse of a fixed-size matrix by the rule
 // above: A^+ = A^T (A A^T)^# for a wide A (A^T A for a tall one), which is the
 // rule because A^T u_i = sigma_i v_i. The tests compare it with an SVD.
+// `conditioning` as damped_gram_inverse's, of that Gram matrix.
 template <typename Scalar, int R, int C>
 int damped_pseudo_inverse(const Mat<Scalar, R, C>& a, Mat<Scalar, C, R>& a_pinv,
-                          const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>()) {
+                          const PseudoInverseSettings<Scalar>& settings = PseudoInverseSettings<Scalar>(),
+                          Scalar* conditioning = nullptr) {
   constexpr int P = R < C ? R : C;
   if (!all_finite(a)) {  // NaN/inf: a zero result (not A^T 0, which would carry the NaN)
     a_pinv.setZero();
+    if (conditioning != nullptr) *conditioning = Scalar(0);
     return P;
   }
   Mat<Scalar, P, P> gram, gram_inv;
@@ -225,7 +237,7 @@ int damped_pseudo_inverse(const Mat<Scalar, R, C>& a, Mat<Scalar, C, R>& a_pinv,
   } else {
     gram.noalias() = a.transpose() * a;
   }
-  const int damped = damped_gram_inverse<Scalar, P>(gram, gram_inv, settings);
+  const int damped = damped_gram_inverse<Scalar, P>(gram, gram_inv, settings, conditioning);
   if constexpr (R <= C) {
     a_pinv.noalias() = a.transpose() * gram_inv;
   } else {

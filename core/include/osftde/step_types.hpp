@@ -80,8 +80,10 @@ struct StepOutput {
   // Telemetry: how close the step's tasks are to a singular posture, the
   // smallest over the tasks of (a lower bound of) the smallest eigenvalue of
   // the inverse task inertia J A^-1 J^T over its trace (linalg.hpp
-  // damped_task_inertia). Dimensionless, 1 when the controller does not
-  // report it; the inversion damps below 1e-6, 0 at rank loss.
+  // damped_task_inertia); for the Gauss controllers the same figure of the
+  // matrix their metric's law pseudo-inverts (J, J M^-1 J^T, J M^-1,
+  // J M^-1 S: damped_gram_inverse). Dimensionless, 1 when the controller
+  // does not report it; the inversion damps below 1e-6, 0 at rank loss.
   Scalar conditioning = Scalar(1);
 };
 

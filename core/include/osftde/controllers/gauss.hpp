@@ -180,25 +180,26 @@ auto GaussController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m
 
   Vec<Scalar, N> u;
   int lost = 0;
+  Scalar conditioning = Scalar(1);  // of the matrix the metric's law pseudo-inverts (telemetry)
   switch (config_.metric) {
     case GaussMetric::inverse_inertia_squared:
       lost = resolved_acceleration_control_law<Scalar, N, K>(inertia, inertia_inverse, a, b, u0, c_plus_g, u,
-                                                             config_.pseudo_inverse);  // (31)
+                                                             config_.pseudo_inverse, &conditioning);  // (31)
       break;
     case GaussMetric::inverse_inertia:
       lost = operational_space_control_law<Scalar, N, K>(inertia_inverse, a, b, u0, c_plus_g, u,
-                                                         config_.pseudo_inverse);  // (32)
+                                                         config_.pseudo_inverse, &conditioning);  // (32)
       break;
     case GaussMetric::identity:
       lost = identity_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, u,
-                                                       config_.pseudo_inverse);  // (33)
+                                                       config_.pseudo_inverse, &conditioning);  // (33)
       break;
     case GaussMetric::inverse_torque_limit:
-      lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g,
-                                                           config_.torque_limit, u, config_.pseudo_inverse);
+      lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, config_.torque_limit,
+                                                           u, config_.pseudo_inverse, &conditioning);
       break;
   }
-  guard_.finish(u, lost > 0, out);
+  guard_.finish(u, lost > 0, out, conditioning);
   return out;
 }
 
