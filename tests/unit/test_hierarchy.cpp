@@ -236,8 +236,13 @@ TEST(Hierarchy, TaskWithNoRemainingFreedomIsDampedNotInverted) {
   const Mat<double, 1, 1> lambda_inverse =
       h.level<2>().task_consistent_jacobian * a_inv * h.level<2>().task_consistent_jacobian.transpose();
   CHECK(lambda_inverse(0, 0) < 1e-20);  // round-off: the task has no freedom left
-  const double x = std::max(lambda_inverse(0, 0), 0.0) / floor;
-  DOUBLES_EQUAL(x * x * (3 - 2 * x) / floor, h.level<2>().task_inertia(0, 0), 1e-300);
+  // Its weight is the smoothstep x^2 (3 - 2 x) / floor of the level's own
+  // round-off residue x = lambda^-1 / floor, which differs from the one
+  // recomputed here by round-off (on aarch64 the fused multiply-adds give
+  // other bits): bounded by the residue's bound, not compared bit for bit.
+  const double x_bound = 1e-20 / floor;
+  CHECK(h.level<2>().task_inertia(0, 0) >= 0.0);
+  CHECK(h.level<2>().task_inertia(0, 0) <= 3.0 * x_bound * x_bound / floor);
   CHECK(std::abs(h.level<2>().task_inertia(0, 0)) < 1e-20);
   CHECK((h.level<2>().task_consistent_jacobian.transpose() * h.level<2>().task_inertia).norm() < 1e-20);
   CHECK(h.level<2>().dynamically_consistent_inverse.allFinite());

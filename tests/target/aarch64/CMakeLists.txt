@@ -5,19 +5,19 @@
 # folder).
 #
 # A subset of tests/unit, unchanged: the kinematics, dynamics, linear algebra,
-# references, schedule, and the 3-DOF controllers in double and float. Not
-# the URDF tests (urdfdom), not the Panda and Gauss-principle suites (they
-# would triple this build's time; the Cortex-M7 image runs the Panda step),
-# and, for this build's time too, not test_hierarchy.cpp (65 CPU-s; the
-# controllers' tests go through the hierarchy) nor test_no_allocation.cpp
-# (about as much; the property does not depend on the ISA, and the Cortex-M7
-# image has no heap at all). CppUTest has no arm64 build in Debian
+# references, schedule, the task hierarchy (the damped inversion through a
+# singular posture: round-off and fused multiply-adds differ by ISA) and the
+# 3-DOF controllers in double and float. Not the URDF tests (urdfdom), not the
+# Panda and Gauss-principle suites (they would triple this build's time; the
+# Cortex-M7 image runs the Panda step), and, for this build's time too, not
+# test_no_allocation.cpp (the property does not depend on the ISA, and the
+# Cortex-M7 image has no heap at all). CppUTest has no arm64 build in Debian
 # 12 that a cross build can link without a multiarch arm64 installation, so
 # the sources compile against minitest/ (our stand-in for the macros they
 # use, README "Tests").
 set(OSFTDE_CROSS_UNIT_TEST_SOURCES
     unit/test_linalg.cpp unit/test_kinematics.cpp unit/test_dynamics.cpp unit/test_reference.cpp
-    unit/test_schedule.cpp unit/test_controllers.cpp)
+    unit/test_schedule.cpp unit/test_hierarchy.cpp unit/test_controllers.cpp)
 list(TRANSFORM OSFTDE_CROSS_UNIT_TEST_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/tests/)
 
 # As in host-debug: Eigen's malloc guard and NaN initialisation, assertions on.
