@@ -49,6 +49,25 @@ PositionGains<double, 3> position_gains() {
   return g;
 }
 
+// The Panda's tool-position Gauss controller with the tests' gains and posture.
+PandaGauss::Config panda_gauss_config(const SpatialChain<double, 7>& model, GaussMetric metric,
+                                      const Vec<double, 7>& torque_limit) {
+  PandaGauss::Config c;
+  c.model = model;
+  c.metric = metric;
+  std::get<0>(c.gains) = position_gains();
+  c.posture = panda_posture();
+  c.torque_limit = torque_limit;
+  return c;
+}
+
+JointMeasurement<double, 7> measurement_of(const PandaState& s) {
+  JointMeasurement<double, 7> m;
+  m.q = s.q;
+  m.qd = s.qd;
+  return m;
+}
+
 std::tuple<TaskReference<double, 3>> some_reference(std::mt19937& rng, const PandaState& s) {
   TaskReference<double, 3> r;
   r.position = s.kin.tool_position + random_vec<3>(rng, -0.02, 0.02);
@@ -62,12 +81,8 @@ std::tuple<TaskReference<double, 3>> some_reference(std::mt19937& rng, const Pan
 // null-space posture N^T (A u0acc + b + g)) and the closed form (32).
 TEST(GaussController, MetricInverseInertiaEqualsOsfWithNullSpacePosture) {
   std::mt19937 rng(31);
-  PandaGauss::Config gc;
-  gc.model = models::panda<double>();
-  gc.metric = GaussMetric::inverse_inertia;
-  std::get<0>(gc.gains) = position_gains();
-  gc.posture = panda_posture();
-  gc.torque_limit.setConstant(1e3);  // the laws unclamped
+  const PandaGauss::Config gc = panda_gauss_config(models::panda<double>(), GaussMetric::inverse_inertia,
+                                                   Vec<double, 7>::Constant(1e3));  // the laws unclamped
   PandaOsf::Config oc;
   oc.inertia_model = oc.nonlinear_model = gc.model;
   std::get<0>(oc.gains) = position_gains();
@@ -77,9 +92,7 @@ TEST(GaussController, MetricInverseInertiaEqualsOsfWithNullSpacePosture) {
   PandaOsf osf(oc);
   for (int trial = 0; trial < 5; ++trial) {
     PandaState s(rng);
-    JointMeasurement<double, 7> m;
-    m.q = s.q;
-    m.qd = s.qd;
+    const JointMeasurement<double, 7> m = measurement_of(s);
     const auto refs = some_reference(rng, s);
     const auto a = gauss.step(m, refs);
     const auto b = osf.step(m, refs);
@@ -93,22 +106,14 @@ TEST(GaussController, MetricInverseInertiaEqualsOsfWithNullSpacePosture) {
 TEST(GaussController, EveryMetricRealisesTheTaskAcceleration) {
   std::mt19937 rng(32);
   PandaState s(rng);
-  JointMeasurement<double, 7> m;
-  m.q = s.q;
-  m.qd = s.qd;
+  const JointMeasurement<double, 7> m = measurement_of(s);
   const auto refs = some_reference(rng, s);
   const TaskReference<double, 3>& r = std::get<0>(refs);
   const Vec<double, 3> x_star = r.acceleration + 20.0 * (r.velocity - s.jacobian.topRows<3>() * s.qd) +
                                 100.0 * (r.position - s.kin.tool_position);
   Vec<double, 7> first_qdd = Vec<double, 7>::Zero();
   for (GaussMetric metric : kMetrics) {
-    PandaGauss::Config c;
-    c.model = s.model;
-    c.metric = metric;
-    std::get<0>(c.gains) = position_gains();
-    c.posture = panda_posture();
-    c.torque_limit = Vec<double, 7>::Constant(1e4);
-    PandaGauss g(c);
+    PandaGauss g(panda_gauss_config(s.model, metric, Vec<double, 7>::Constant(1e4)));
     const auto out = g.step(m, refs);
     CHECK_TRUE(out.status == StepStatus::ok);
     const Vec<double, 7> qdd = s.inertia.llt().solve(out.torque - s.c_plus_g);
@@ -177,9 +182,7 @@ TEST(GaussController, ConditioningIsThatOfTheMatrixTheMetricInverts) {
   std::mt19937 rng(35);
   for (int trial = 0; trial < 3; ++trial) {
     PandaState s(rng);
-    JointMeasurement<double, 7> m;
-    m.q = s.q;
-    m.qd = s.qd;
+    const JointMeasurement<double, 7> m = measurement_of(s);
     const auto refs = some_reference(rng, s);
     const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
     const Eigen::LLT<Mat<double, 7, 7>> minv_llt(s.inertia_inverse);
@@ -195,13 +198,7 @@ TEST(GaussController, ConditioningIsThatOfTheMatrixTheMetricInverts) {
       }
       const Vec<double, 3> sigma = Eigen::JacobiSVD<Mat<double, 3, 7>>(x).singularValues();
       const double expected = 1.0 / (sigma.cwiseAbs2().cwiseInverse().sum() * sigma.squaredNorm());
-      PandaGauss::Config c;
-      c.model = s.model;
-      c.metric = metric;
-      std::get<0>(c.gains) = position_gains();
-      c.posture = panda_posture();
-      c.torque_limit = test::kPandaTorqueLimit;
-      PandaGauss g(c);
+      PandaGauss g(panda_gauss_config(s.model, metric, test::kPandaTorqueLimit));
       const auto out = g.step(m, refs);
       CHECK_TRUE(expected > 1e-6 && expected <= 1.0 / 3.0);
       CHECK_TRUE(std::abs(out.conditioning - expected) < 1e-9 * expected);
