@@ -81,9 +81,33 @@ osftde_add_test_suite(unit_tests LABEL unit
   LIBS osftde::sim osftde::generated osftde::urdf osftde::core_float)
 target_compile_options(unit_tests PRIVATE ${osftde_unit_test_flags})
 target_include_directories(unit_tests PRIVATE ${urdf_generated_dir})
-# test_urdf reads the fixtures in tests/data.
-set_source_files_properties(unit/test_urdf.cpp PROPERTIES
-  COMPILE_DEFINITIONS OSFTDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# test_urdf reads the fixtures in tests/data (a target definition, so that it
+# holds in the unity build's combined sources too).
+target_compile_definitions(unit_tests PRIVATE OSFTDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# unit_tests compiles as two combined translation units (CMake's unity build),
+# one per robot family, each about half of the suite's compile time: the
+# fixed-size Eigen kernels, solvers and controllers that several files use
+# are then instantiated and code-generated once per group instead of once per
+# file. Measured (clang 14, host-debug flags, one file including all 18
+# sources): 190 CPU-s against 374 for the 18 separate objects. The sources
+# keep their file:line in diagnostics and sanitizer reports; their helpers'
+# names must be unique across a group (a clash is a compile error, not a
+# silent mix-up). panda_instances.cpp stays apart: it defines the Panda
+# instances that both groups declare extern (its macro would come too late
+# inside a group). -DOSFTDE_UNITY_TESTS=OFF compiles the sources one by one.
+option(OSFTDE_UNITY_TESTS "Compile each test suite's sources as a few combined translation units" ON)
+if(OSFTDE_UNITY_TESTS)
+  set_target_properties(unit_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(
+    unit/test_gauss.cpp unit/test_gauss_closed_forms.cpp unit/test_gauss_controllers.cpp
+    unit/test_contact_controllers.cpp unit/test_flop_count.cpp unit/test_urdf.cpp unit/test_urdf_generated.cpp
+    TARGET_DIRECTORY unit_tests PROPERTIES UNITY_GROUP unit_gauss_panda)
+  set_source_files_properties(
+    unit/test_spatial.cpp unit/test_hierarchy.cpp unit/test_no_allocation.cpp unit/test_nominal_inertia.cpp
+    unit/test_controllers.cpp unit/test_linalg.cpp unit/test_dynamics.cpp unit/test_reference.cpp
+    unit/test_kinematics.cpp unit/test_schedule.cpp
+    TARGET_DIRECTORY unit_tests PROPERTIES UNITY_GROUP unit_kernels_planar)
+endif()
 
 osftde_add_test_suite(sim_tests LABEL sim
   SOURCES sim/test_control_task.cpp sim/test_plant.cpp sim/test_gauss_scenario.cpp sim/test_spatial_control.cpp

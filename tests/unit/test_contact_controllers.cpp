@@ -30,6 +30,9 @@
 
 using namespace osftde;
 using osftde::test::kMetrics;
+using osftde::test::measurement_of;
+using osftde::test::position_gains;
+using osftde::test::some_tool_reference;
 using osftde::test::max_abs_diff;
 using osftde::test::PandaState;
 using osftde::test::random_spd;
@@ -77,21 +80,6 @@ TargetImpedance<double, 3> some_impedance(std::mt19937& rng) {
   return z;
 }
 
-TaskReference<double, 3> some_reference(std::mt19937& rng, const PandaState& s) {
-  TaskReference<double, 3> r;
-  r.position = s.kin.tool_position + random_vec<3>(rng, -0.02, 0.02);
-  r.velocity = random_vec<3>(rng, -0.1, 0.1);
-  r.acceleration = random_vec<3>(rng, -0.5, 0.5);
-  return r;
-}
-
-PositionGains<double, 3> position_gains() {
-  PositionGains<double, 3> g;
-  g.kp.setConstant(100.0);
-  g.kv.setConstant(20.0);
-  return g;
-}
-
 WrenchMeasurement<double> some_wrench(std::mt19937& rng) {
   WrenchMeasurement<double> w;
   w.force = random_vec<3>(rng, -20.0, 20.0);
@@ -107,13 +95,6 @@ PandaGauss::Config gauss_config(GaussMetric metric) {
   std::get<0>(c.gains) = position_gains();
   c.torque_limit.setConstant(kTorqueLimit);
   return c;
-}
-
-JointMeasurement<double, 7> measurement(const PandaState& s) {
-  JointMeasurement<double, 7> m;
-  m.q = s.q;
-  m.qd = s.qd;
-  return m;
 }
 }  // namespace
 
@@ -133,9 +114,9 @@ TEST(ContactControllers, GaussImpedanceIsTheorem1WithTheContactForceAndMeetsEq35
       ia.mode = TaskMode::impedance;
       ia.impedance = some_impedance(rng);
       PandaGauss ctrl(c);
-      const TaskReference<double, 3> r = some_reference(rng, s);
+      const TaskReference<double, 3> r = some_tool_reference(rng, s);
       const WrenchMeasurement<double> w = some_wrench(rng);
-      const auto out = ctrl.step(measurement(s), std::make_tuple(r), w);
+      const auto out = ctrl.step(measurement_of(s), std::make_tuple(r), w);
       CHECK(out.status == StepStatus::ok);
 
       const Vec<double, 3> f_c = s.kin.tool_rotation * w.force;  // sensor = tool frame: into the base frame
@@ -176,9 +157,9 @@ TEST(ContactControllers, GaussImplicitForceAchievesEq24OnTheModelWithContact) {
       const Vec<double, 3> n = Vec<double, 3>(0.1, 0.3, -1.0).normalized();
       if (with_normal) ia.constraint_normal = n;
       PandaGauss ctrl(c);
-      const TaskReference<double, 3> r = some_reference(rng, s);
+      const TaskReference<double, 3> r = some_tool_reference(rng, s);
       const WrenchMeasurement<double> w = some_wrench(rng);
-      const auto out = ctrl.step(measurement(s), std::make_tuple(r), w);
+      const auto out = ctrl.step(measurement_of(s), std::make_tuple(r), w);
       CHECK(out.status == StepStatus::ok);
       const Vec<double, 3> f_c = s.kin.tool_rotation * w.force;
       const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
@@ -209,7 +190,7 @@ TEST(ContactControllers, PaperImpedanceLawWithoutJtFcMissesEq35) {
   std::mt19937 rng(1402);
   PandaState s(rng);
   const TargetImpedance<double, 3> z = some_impedance(rng);
-  const TaskReference<double, 3> r = some_reference(rng, s);
+  const TaskReference<double, 3> r = some_tool_reference(rng, s);
   const Vec<double, 3> f_c(5.0, -3.0, -10.0);
   const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
   const Vec<double, 3> x = s.kin.tool_position, xd = j * s.qd;
@@ -245,8 +226,8 @@ TEST(ContactControllers, GaussHybridIsTheorem1AndExertsTheDesiredForceOnTheConst
       ia.constraint_normal = n;
       ia.normal_force = 12.5;  // F_d = 12.5 n on the environment
       PandaGauss ctrl(c);
-      const TaskReference<double, 3> r = some_reference(rng, s);
-      const auto out = ctrl.step(measurement(s), std::make_tuple(r));  // reads no wrench
+      const TaskReference<double, 3> r = some_tool_reference(rng, s);
+      const auto out = ctrl.step(measurement_of(s), std::make_tuple(r));  // reads no wrench
       CHECK(out.status == StepStatus::ok);
 
       const Mat<double, 3, 7> j = s.jacobian.topRows<3>();
@@ -326,7 +307,7 @@ OsftdeOneStep osftde_one_step(TaskMode mode, bool sensed, const Vec<double, 3>& 
   PandaState s(rng);
   OsftdeOneStep res;
   res.z = some_impedance(rng);
-  res.r = some_reference(rng, s);
+  res.r = some_tool_reference(rng, s);
   const double period = 1e-3;
   PandaOsftde::Config c;
   c.kinematics = s.model;
@@ -423,19 +404,19 @@ TEST(ContactControllers, OsftdeImplicitForceAlongANormalKeepsTheImpedanceAcrossI
 TEST(ContactControllers, SetInteractionBetweenStepsActsAsTheConstructorsSettings) {
   std::mt19937 rng(1408);
   PandaState s(rng);
-  const auto refs = std::make_tuple(some_reference(rng, s));
+  const auto refs = std::make_tuple(some_tool_reference(rng, s));
   const WrenchMeasurement<double> w = some_wrench(rng);
   PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
   PandaGauss switched(c);
-  CHECK(switched.step(measurement(s), refs, w).status == StepStatus::ok);
+  CHECK(switched.step(measurement_of(s), refs, w).status == StepStatus::ok);
   auto& ia = std::get<0>(c.interaction);
   ia.mode = TaskMode::hybrid;
   ia.constraint_normal = Vec<double, 3>::UnitZ();
   ia.normal_force = -10.0;
   switched.set_interaction(c.interaction);
   PandaGauss built(c);
-  const auto a = switched.step(measurement(s), refs, w);
-  const auto b = built.step(measurement(s), refs, w);
+  const auto a = switched.step(measurement_of(s), refs, w);
+  const auto b = built.step(measurement_of(s), refs, w);
   CHECK(a.status == StepStatus::ok);
   CHECK_TRUE(max_abs_diff(a.torque, b.torque) == 0.0);
 
@@ -445,9 +426,9 @@ TEST(ContactControllers, SetInteractionBetweenStepsActsAsTheConstructorsSettings
   oc.torque_limit.setConstant(kTorqueLimit);
   std::get<0>(oc.gains) = position_gains();
   PandaOsftde osftde(oc);
-  CHECK(osftde.step(measurement(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
+  CHECK(osftde.step(measurement_of(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
   osftde.set_interaction(c.interaction);  // hybrid is not an OSFTDE mode
-  const auto refused = osftde.step(measurement(s), refs, StepInterval<double, 7>{}, w);
+  const auto refused = osftde.step(measurement_of(s), refs, StepInterval<double, 7>{}, w);
   CHECK(refused.status == StepStatus::fault_invalid_model);
   CHECK_TRUE(refused.torque.isZero(0.0));
 }
@@ -465,11 +446,11 @@ TEST(ContactControllers, SensorMountRotatesTheForceIntoTheToolFrame) {
   c.sensor.rotation = Eigen::AngleAxisd(0.7, unit(Vec<double, 3>(1, 2, 3))).toRotationMatrix();
   c.sensor.translation = Vec<double, 3>(0.0, 0.0, -0.03);
   PandaGauss mounted(c);
-  const auto refs = std::make_tuple(some_reference(rng, s));
+  const auto refs = std::make_tuple(some_tool_reference(rng, s));
   WrenchMeasurement<double> w = some_wrench(rng);
-  const auto a = tool_frame.step(measurement(s), refs, w);
+  const auto a = tool_frame.step(measurement_of(s), refs, w);
   w.force = c.sensor.rotation.transpose() * w.force;  // the same force, in the sensor's frame
-  const auto b = mounted.step(measurement(s), refs, w);
+  const auto b = mounted.step(measurement_of(s), refs, w);
   CHECK_TRUE(max_abs_diff(a.torque, b.torque) < 1e-9 * (1.0 + a.torque.cwiseAbs().maxCoeff()));
 }
 
@@ -478,10 +459,10 @@ TEST(ContactControllers, SensorMountRotatesTheForceIntoTheToolFrame) {
 TEST(ContactControllers, InvalidOrNonFiniteWrenchLatchesAFaultWithZeroTorque) {
   std::mt19937 rng(1407);
   PandaState s(rng);
-  const auto refs = std::make_tuple(some_reference(rng, s));
+  const auto refs = std::make_tuple(some_tool_reference(rng, s));
   PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
   PandaGauss position(c);
-  CHECK(position.step(measurement(s), refs).status == StepStatus::ok);  // no wrench needed
+  CHECK(position.step(measurement_of(s), refs).status == StepStatus::ok);  // no wrench needed
 
   std::get<0>(c.interaction).mode = TaskMode::impedance;
   WrenchMeasurement<double> bad[3];
@@ -492,16 +473,16 @@ TEST(ContactControllers, InvalidOrNonFiniteWrenchLatchesAFaultWithZeroTorque) {
   bad[2].moment(0) = INFINITY;                         // inf moment
   for (const auto& w : bad) {
     PandaGauss g(c);
-    const auto out = g.step(measurement(s), refs, w);
+    const auto out = g.step(measurement_of(s), refs, w);
     CHECK(out.status == StepStatus::fault_invalid_measurement);
     CHECK_TRUE(out.torque.isZero(0.0));
-    const auto again = g.step(measurement(s), refs, some_wrench(rng));  // latched until reset()
+    const auto again = g.step(measurement_of(s), refs, some_wrench(rng));  // latched until reset()
     CHECK(again.status == StepStatus::fault_invalid_measurement);
     g.reset();
-    CHECK(g.step(measurement(s), refs, some_wrench(rng)).status == StepStatus::ok);
+    CHECK(g.step(measurement_of(s), refs, some_wrench(rng)).status == StepStatus::ok);
   }
   PandaGauss g(c);
-  CHECK(g.step(measurement(s), refs).status == StepStatus::fault_invalid_measurement);  // step without a wrench
+  CHECK(g.step(measurement_of(s), refs).status == StepStatus::fault_invalid_measurement);  // step without a wrench
 
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
@@ -510,12 +491,12 @@ TEST(ContactControllers, InvalidOrNonFiniteWrenchLatchesAFaultWithZeroTorque) {
   std::get<0>(oc.gains) = position_gains();
   std::get<0>(oc.interaction).mode = TaskMode::implicit_force;
   PandaOsftde o(oc);
-  const auto oo = o.step(measurement(s), refs, StepInterval<double, 7>{}, bad[1]);
+  const auto oo = o.step(measurement_of(s), refs, StepInterval<double, 7>{}, bad[1]);
   CHECK(oo.status == StepStatus::fault_invalid_measurement);
   CHECK_TRUE(oo.torque.isZero(0.0));
   std::get<0>(oc.interaction).sensed = false;  // no sensor: nothing to read
   PandaOsftde unsensed(oc);
-  CHECK(unsensed.step(measurement(s), refs, StepInterval<double, 7>{}, bad[0]).status == StepStatus::ok);
+  CHECK(unsensed.step(measurement_of(s), refs, StepInterval<double, 7>{}, bad[0]).status == StepStatus::ok);
 }
 
 // Settings a task cannot take: a non-SPD Lambda_id, a NaN stiffness, a
@@ -523,39 +504,39 @@ TEST(ContactControllers, InvalidOrNonFiniteWrenchLatchesAFaultWithZeroTorque) {
 TEST(ContactControllers, SettingsATaskCannotTakeLatchFaultInvalidModel) {
   std::mt19937 rng(1408);
   PandaState s(rng);
-  const auto refs = std::make_tuple(some_reference(rng, s));
+  const auto refs = std::make_tuple(some_tool_reference(rng, s));
   const WrenchMeasurement<double> w = some_wrench(rng);
   PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
   auto& ia = std::get<0>(c.interaction);
   ia.mode = TaskMode::impedance;
   ia.impedance.inertia = -Mat<double, 3, 3>::Identity();
-  CHECK(PandaGauss(c).step(measurement(s), refs, w).status == StepStatus::fault_invalid_model);
+  CHECK(PandaGauss(c).step(measurement_of(s), refs, w).status == StepStatus::fault_invalid_model);
   ia.impedance.inertia.setIdentity();
   ia.impedance.stiffness(1, 1) = std::nan("");
-  CHECK(PandaGauss(c).step(measurement(s), refs, w).status == StepStatus::fault_invalid_model);
+  CHECK(PandaGauss(c).step(measurement_of(s), refs, w).status == StepStatus::fault_invalid_model);
   ia.impedance.stiffness.setZero();
   ia.mode = TaskMode::hybrid;
   ia.constraint_normal = Vec<double, 3>(0, 0, 2);
-  CHECK(PandaGauss(c).step(measurement(s), refs, w).status == StepStatus::fault_invalid_model);
+  CHECK(PandaGauss(c).step(measurement_of(s), refs, w).status == StepStatus::fault_invalid_model);
   ia.constraint_normal = Vec<double, 3>(0, 0, -1);
-  CHECK(PandaGauss(c).step(measurement(s), refs, w).status == StepStatus::ok);
+  CHECK(PandaGauss(c).step(measurement_of(s), refs, w).status == StepStatus::ok);
 
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
   oc.nominal_inertia_inverse = s.inertia_inverse;
   oc.torque_limit.setConstant(kTorqueLimit);
   std::get<0>(oc.interaction) = ia;  // hybrid: not an OSFTDE mode
-  const auto out = PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w);
+  const auto out = PandaOsftde(oc).step(measurement_of(s), refs, StepInterval<double, 7>{}, w);
   CHECK(out.status == StepStatus::fault_invalid_model);
   CHECK_TRUE(out.torque.isZero(0.0));
   ia.mode = TaskMode::implicit_force;  // its normal: zero or unit
   ia.constraint_normal = Vec<double, 3>(0, 0, 2);
   std::get<0>(oc.interaction) = ia;
-  CHECK(PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w).status ==
+  CHECK(PandaOsftde(oc).step(measurement_of(s), refs, StepInterval<double, 7>{}, w).status ==
         StepStatus::fault_invalid_model);
   ia.constraint_normal = Vec<double, 3>(0, 0, 1);
   std::get<0>(oc.interaction) = ia;
-  CHECK(PandaOsftde(oc).step(measurement(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
+  CHECK(PandaOsftde(oc).step(measurement_of(s), refs, StepInterval<double, 7>{}, w).status == StepStatus::ok);
 }
 
 // A hybrid force beyond the torque limit is clamped (the existing guard).
@@ -568,7 +549,7 @@ TEST(ContactControllers, HybridForceBeyondTheTorqueLimitIsClamped) {
   ia.mode = TaskMode::hybrid;
   ia.constraint_normal = Vec<double, 3>(0, 0, -1);
   ia.normal_force = 1e4;
-  const auto out = PandaGauss(c).step(measurement(s), std::make_tuple(some_reference(rng, s)));
+  const auto out = PandaGauss(c).step(measurement_of(s), std::make_tuple(some_tool_reference(rng, s)));
   CHECK(out.status == StepStatus::torque_saturated);
   CHECK_TRUE(((out.torque.cwiseAbs() - test::kPandaTorqueLimit).array() <= 0.0).all());
 }
@@ -673,11 +654,11 @@ TEST(ContactControllers, OveractuatedFaultsOnNonFiniteInputAndClampsToTheActuato
 TEST(ContactControllers, GaussAndOveractuatedWithoutStatedLimitsRefuseToRun) {
   std::mt19937 rng(1410);
   PandaState s(rng);
-  const auto refs = std::make_tuple(some_reference(rng, s));
+  const auto refs = std::make_tuple(some_tool_reference(rng, s));
   PandaGauss::Config c = gauss_config(GaussMetric::inverse_inertia);
-  CHECK(PandaGauss(c).step(measurement(s), refs).status == StepStatus::ok);
+  CHECK(PandaGauss(c).step(measurement_of(s), refs).status == StepStatus::ok);
   c.torque_limit = PandaGauss::Config{}.torque_limit;
-  const auto g = PandaGauss(c).step(measurement(s), refs);
+  const auto g = PandaGauss(c).step(measurement_of(s), refs);
   CHECK(g.status == StepStatus::fault_invalid_model);
   CHECK_TRUE(g.torque.isZero(0.0));
 

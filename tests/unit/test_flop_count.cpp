@@ -89,13 +89,13 @@ struct PandaTarget {
 // (step 0 has no time-delay history).
 template <template <typename, typename...> class Controller, typename Robot>
 std::array<std::uint64_t, 3> step_flops() {
-  constexpr int N = Robot::N;
+  constexpr int Dof = Robot::N;
   using Model = decltype(Robot::template model<Counted>());
   using C = Controller<Model, typename Robot::Position, typename Robot::Orientation>;
   const auto model_d = Robot::template model<double>();
-  const Vec<double, N> q0 = Robot::q0();
+  const Vec<double, Dof> q0 = Robot::q0();
   typename model_traits<std::decay_t<decltype(model_d)>>::Context context0{};
-  update_task_context(model_d, q0, Vec<double, N>::Zero().eval(), false, context0);
+  update_task_context(model_d, q0, Vec<double, Dof>::Zero().eval(), false, context0);
 
   typename C::Config config{};
   const Model model = Robot::template model<Counted>();
@@ -125,12 +125,12 @@ std::array<std::uint64_t, 3> step_flops() {
   std::array<std::uint64_t, 3> flops{};
   const double w = 2 * kPi / 1.024;  // bench_cycle's table: one period over 1024 steps of 1 ms
   for (int s = 0; s < 3; ++s) {
-    JointMeasurement<Counted, N> m;
-    for (int j = 0; j < N; ++j) {
+    JointMeasurement<Counted, Dof> m;
+    for (int j = 0; j < Dof; ++j) {
       m.q(j) = Counted(q0(j) + 0.1 * std::sin(w * s * 1e-3 + 0.7 * j));
       m.qd(j) = Counted(0.1 * w * std::cos(w * s * 1e-3 + 0.7 * j));
     }
-    StepOutput<Counted, N> out;
+    StepOutput<Counted, Dof> out;
     flops[std::size_t(s)] = osftde::sim::counted_ops([&] { out = controller.step(m, refs); }).flops();
     CHECK(out.status == StepStatus::ok);
   }

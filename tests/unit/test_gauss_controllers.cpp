@@ -25,6 +25,9 @@ using osftde::test::max_abs_diff;
 using osftde::test::random_vec;
 using osftde::test::PandaState;
 using osftde::test::kMetrics;
+using osftde::test::measurement_of;
+using osftde::test::position_gains;
+using osftde::test::some_tool_reference;
 
 TEST_GROUP(GaussController){};
 
@@ -42,13 +45,6 @@ NullSpacePosture<double, 7> panda_posture() {
   return p;
 }
 
-PositionGains<double, 3> position_gains() {
-  PositionGains<double, 3> g;
-  g.kp.setConstant(100.0);
-  g.kv.setConstant(20.0);
-  return g;
-}
-
 // The Panda's tool-position Gauss controller with the tests' gains and posture.
 PandaGauss::Config panda_gauss_config(const SpatialChain<double, 7>& model, GaussMetric metric,
                                       const Vec<double, 7>& torque_limit) {
@@ -61,19 +57,8 @@ PandaGauss::Config panda_gauss_config(const SpatialChain<double, 7>& model, Gaus
   return c;
 }
 
-JointMeasurement<double, 7> measurement_of(const PandaState& s) {
-  JointMeasurement<double, 7> m;
-  m.q = s.q;
-  m.qd = s.qd;
-  return m;
-}
-
 std::tuple<TaskReference<double, 3>> some_reference(std::mt19937& rng, const PandaState& s) {
-  TaskReference<double, 3> r;
-  r.position = s.kin.tool_position + random_vec<3>(rng, -0.02, 0.02);
-  r.velocity = random_vec<3>(rng, -0.1, 0.1);
-  r.acceleration = random_vec<3>(rng, -0.5, 0.5);
-  return {r};
+  return {some_tool_reference(rng, s)};
 }
 }  // namespace
 
