@@ -116,6 +116,18 @@ osftde_add_test_suite(sim_tests LABEL sim
           sim/test_stall_monitor.cpp sim/test_contact.cpp sim/test_contact_scenario.cpp
           sim/test_overactuated_scenario.cpp
   LIBS osftde::sim osftde::sim_float osftde::generated)
+# Two groups of sim_tests as above: the Panda's closed loops (their spatial
+# controllers and plants at -O1; 82 CPU-s as one unit against 123 s for the
+# three objects) and the short scenario checks (mostly headers). The 3-DOF
+# loop tests stay apart: each has its own rig under the same names.
+if(OSFTDE_UNITY_TESTS)
+  set_target_properties(sim_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(sim/test_singular_posture.cpp sim/test_spatial_control.cpp sim/test_contact.cpp
+    TARGET_DIRECTORY sim_tests PROPERTIES UNITY_GROUP sim_panda)
+  set_source_files_properties(sim/test_plant.cpp sim/test_scheduled_nominal_inertia.cpp sim/test_paper_scenario.cpp
+    sim/test_overactuated_scenario.cpp sim/test_gauss_scenario.cpp sim/test_contact_scenario.cpp
+    TARGET_DIRECTORY sim_tests PROPERTIES UNITY_GROUP sim_scenarios)
+endif()
 
 # The scheduled A_bar: the tool refuses a table with a cell that violates the
 # condition (one cell over the whole table's range: energy norm 0.93, above

@@ -18,7 +18,7 @@ using namespace osftde;
 using namespace osftde::sim;
 
 namespace {
-ContactScenarioOptions short_options() {
+ContactScenarioOptions contact_short_options() {
   ContactScenarioOptions o;
   o.hold_time = 0.1;
   o.approach_time = 0.6;
@@ -36,7 +36,7 @@ TEST_GROUP(ContactScenario){};
 // the force settles at F_d and holds it while the tool slides, and in the
 // plane the impedance yields to friction by mu F_d / K_d.
 TEST(ContactScenario, ImplicitForceHoldsTheForceAndYieldsToFrictionByItsImpedance) {
-  const ContactScenarioOptions o = short_options();
+  const ContactScenarioOptions o = contact_short_options();
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::alternating_10pct);
   const ContactCaseResult r = run_press_and_slide(ContactController::osftde_implicit_force,
                                                   GaussModelError::alternating_10pct, o, nominal, false, kShortEnd);
@@ -55,7 +55,7 @@ TEST(ContactScenario, ImplicitForceHoldsTheForceAndYieldsToFrictionByItsImpedanc
 // (it reads no sensor), so the 10 % model error shows as a static force
 // error, while the force stays near F_d.
 TEST(ContactScenario, HybridIsFeedforwardInForceSoAModelErrorIsAForceError) {
-  const ContactScenarioOptions o = short_options();
+  const ContactScenarioOptions o = contact_short_options();
   const GaussNominalInertia unused;
   const ContactCaseResult exact =
       run_press_and_slide(ContactController::gauss_hybrid, GaussModelError::none, o, unused, false, o.slide_start);
@@ -74,7 +74,7 @@ TEST(ContactScenario, HybridIsFeedforwardInForceSoAModelErrorIsAForceError) {
 // estimate keeps adding torque until the limit; the envelope holds the torque
 // (never beyond the limit), not the force.
 TEST(ContactScenario, ImplicitForceWithoutTheSensorWindsTheForceUpToTheTorqueLimit) {
-  const ContactScenarioOptions o = short_options();
+  const ContactScenarioOptions o = contact_short_options();
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::none);
   const ContactCaseResult r = run_press_and_slide(ContactController::osftde_implicit_force_unsensed,
                                                   GaussModelError::none, o, nominal, true, 1.0);
@@ -92,7 +92,7 @@ TEST(ContactScenario, ImplicitForceWithoutTheSensorWindsTheForceUpToTheTorqueLim
 // the tool at x_d, below the surface by F_d / k + F_d / K_d, so the table
 // pushes with k (F_d / k + F_d / K_d) = F_d (1 + k / K_d), 16 F_d here.
 TEST(ContactScenario, ImpedanceWithoutTheSensorPressesAsPositionControlIntoTheTable) {
-  const ContactScenarioOptions o = short_options();
+  const ContactScenarioOptions o = contact_short_options();
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::none);
   const ContactCaseResult r = run_press_and_slide(ContactController::osftde_impedance_unsensed, GaussModelError::none,
                                                   o, nominal, false, o.slide_start);
@@ -103,7 +103,7 @@ TEST(ContactScenario, ImpedanceWithoutTheSensorPressesAsPositionControlIntoTheTa
 // Pressing on a wall of known stiffness, the impedance identified back from
 // the run (least squares of (19) along the normal) is the target one.
 TEST(ContactScenario, ImpedanceIdentifiedFromTheRunIsTheTarget) {
-  const ContactScenarioOptions o = short_options();
+  const ContactScenarioOptions o = contact_short_options();
   FidelityOptions f;
   f.duration = 1.0;
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::none);
@@ -125,7 +125,7 @@ TEST(ContactScenario, ImpedanceIdentifiedFromTheRunIsTheTarget) {
 // sensor cannot be watched: the task stops at its first running cycle
 // (force_sensor_lost).
 TEST(ContactScenario, ForceLimitOfTheEnvelopeStopsTheUnsensedWindUp) {
-  ContactScenarioOptions o = short_options();
+  ContactScenarioOptions o = contact_short_options();
   o.force_limit = 50.0;
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::none);
   const ContactCaseResult r = run_press_and_slide(ContactController::osftde_implicit_force_unsensed,

@@ -49,7 +49,7 @@ TEST(GaussScenario, FigureEightDerivativesAndSize) {
 }
 
 namespace {
-GaussScenarioOptions short_options() {
+GaussScenarioOptions gauss_short_options() {
   GaussScenarioOptions o;
   o.substeps = 2;
   o.settle_time = 0.2;
@@ -62,7 +62,7 @@ GaussScenarioOptions short_options() {
 // With the exact model every metric meets the task in closed loop up to the
 // one-period command delay of the drives: micrometres on a 0.1 m figure.
 TEST(GaussScenario, ExactModelTracksTheFigureEight) {
-  const GaussScenarioOptions o = short_options();
+  const GaussScenarioOptions o = gauss_short_options();
   const GaussNominalInertia unused;
   for (GaussScenarioController c : {GaussScenarioController::gauss_m2, GaussScenarioController::gauss_m1}) {
     const GaussCaseResult r = run_gauss_case(c, GaussModelError::none, 4.0, o, unused, false);
@@ -75,7 +75,7 @@ TEST(GaussScenario, ExactModelTracksTheFigureEight) {
 // With link masses and inertias 10 % off (alternating), the model-based laws
 // are off by millimetres, OSFTDE (time-delay estimation) by far less.
 TEST(GaussScenario, TimeDelayEstimationBeatsTheWrongModel) {
-  const GaussScenarioOptions o = short_options();
+  const GaussScenarioOptions o = gauss_short_options();
   const GaussNominalInertia nominal = gauss_nominal_inertia(GaussModelError::alternating_10pct);
   CHECK_TRUE(nominal.admissible);
   const GaussCaseResult m2 =

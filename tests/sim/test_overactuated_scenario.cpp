@@ -17,7 +17,7 @@ using namespace osftde;
 using namespace osftde::sim;
 
 namespace {
-OveractuatedOptions short_options() {
+OveractuatedOptions overactuated_short_options() {
   OveractuatedOptions o;
   o.duration = 1.5;
   return o;
@@ -66,7 +66,7 @@ TEST(OveractuatedScenario, ReferenceStartsAtRestAndItsDerivativesAreConsistent) 
 // every step D u = M(q) b + C + G (20), b of (17), computed here from the
 // rows with planar_chain's mass_matrix and nonlinear_effects.
 TEST(OveractuatedScenario, EveryCaseTracksAndItsForcesMeetTheInverseDynamicsTorque) {
-  const OveractuatedOptions o = short_options();
+  const OveractuatedOptions o = overactuated_short_options();
   const auto cases = run_overactuated_study(o, /*keep_rows=*/true);
   LONGS_EQUAL(5, cases.size());
   const PlanarChain<double, 2> arm = uniform_rod_chain<double, 2>(o.link_length, o.link_mass, o.gravity);
@@ -103,7 +103,7 @@ TEST(OveractuatedScenario, EveryCaseTracksAndItsForcesMeetTheInverseDynamicsTorq
 // The paper's (23)-(24) gives each pair (-tau/2l, +tau/2l): one pushes; the
 // pretension u1 = c 1 keeps every command >= 0 along the run.
 TEST(OveractuatedScenario, ThePaperLawPushesAndThePretensionKeepsEveryActuatorPulling) {
-  const OveractuatedOptions o = short_options();
+  const OveractuatedOptions o = overactuated_short_options();
   const auto cases = run_overactuated_study(o, /*keep_rows=*/true);
   const auto& paper = find_case(cases, "pairs_identity");
   const auto& tensed = find_case(cases, "pairs_pretension");
@@ -126,7 +126,7 @@ TEST(OveractuatedScenario, ThePaperLawPushesAndThePretensionKeepsEveryActuatorPu
 // Penalising the biarticular pair (w = 10) or weighting by the limits (its
 // u_max is the smallest) moves effort off it, against N = I; all three track.
 TEST(OveractuatedScenario, TheMetricMovesEffortOffThePenalisedBiarticularPair) {
-  const auto cases = run_overactuated_study(short_options(), /*keep_rows=*/false);
+  const auto cases = run_overactuated_study(overactuated_short_options(), /*keep_rows=*/false);
   const auto& identity = find_case(cases, "biarticular_identity");
   const auto& limit = find_case(cases, "biarticular_limit_weighted");
   const auto& penalised = find_case(cases, "biarticular_penalised");

@@ -20,11 +20,11 @@ using namespace osftde;
 TEST_GROUP(SpatialControl){};
 
 TEST(SpatialControl, OsftdeFourLevelsOnThePandaHoldsThePoseAndUsesTheNullSpace) {
-  using Panda = SpatialChain<double, 7>;
-  using Controller = OsftdeController<Panda, ToolPositionTask, ToolOrientationTask, JointAngleTask<2>,
+  using PandaModel = SpatialChain<double, 7>;
+  using Controller = OsftdeController<PandaModel, ToolPositionTask, ToolOrientationTask, JointAngleTask<2>,
                                       JointPostureTask<7>>;
-  const Panda truth = models::panda<double>();
-  Panda belief = truth;
+  const PandaModel truth = models::panda<double>();
+  PandaModel belief = truth;
   for (int i = 0; i < 7; ++i) {  // the controller's masses and inertias 10 % off, alternating
     belief.mass[i] *= i % 2 ? 0.9 : 1.1;
     belief.inertia[i] *= i % 2 ? 0.9 : 1.1;
