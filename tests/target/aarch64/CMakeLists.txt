@@ -18,9 +18,9 @@
 # CppUTest has no arm64 build in Debian
 # 12 that a cross build can link without a multiarch arm64 installation, so
 # the sources compile against minitest/ (our stand-in for the macros they
-# use, README "Tests"). They compile as one unity translation unit (the
-# fixed-size kernels shared by the files instantiated once): clang -O1,
-# 52 CPU-s for the first seven files instead of 90 as seven objects.
+# use, README "Tests"). With clang they compile as one unity translation unit
+# (the fixed-size kernels shared by the files instantiated once): 138 s for
+# the twelve, where the first seven took 90 s as objects and 52 s as a unit.
 set(OSFTDE_CROSS_UNIT_TEST_SOURCES
     unit/test_linalg.cpp unit/test_kinematics.cpp unit/test_dynamics.cpp unit/test_reference.cpp
     unit/test_schedule.cpp unit/test_hierarchy.cpp unit/test_controllers.cpp
@@ -45,7 +45,12 @@ target_link_libraries(unit_tests_aarch64 PRIVATE osftde_cross_instances)
 target_compile_options(unit_tests_aarch64 PRIVATE ${OSFTDE_WARNINGS})
 target_link_options(unit_tests_aarch64 PRIVATE
   -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=aligned_alloc -Wl,--wrap=posix_memalign)
-set_target_properties(unit_tests_aarch64 PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+# One unity unit with clang (the test command's cross compiler). GCC 12 took
+# more than 8 CPU-minutes on that unit before it was stopped, so with GCC (the
+# preset's default) the sources stay separate objects.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set_target_properties(unit_tests_aarch64 PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 
 # minitest's own check: it must see failures (tests/target: target.aarch64_minitest_catches_failures).
 add_executable(minitest_probe minitest/main.cpp minitest/probe.cpp)
