@@ -39,10 +39,12 @@ if(NOT OSFTDE_TARGET_MISSING)
     BINARY_DIR ${aarch64_dir}
     CONFIGURE_COMMAND ${CMAKE_COMMAND} --preset aarch64-linux -S ${PROJECT_SOURCE_DIR} -B ${aarch64_dir}
                       -DOSFTDE_AARCH64_COMPILER=clang
+                      -DOSFTDE_GENERATED_INCLUDE_DIR=${CMAKE_BINARY_DIR}/generated
     BUILD_COMMAND ${CMAKE_COMMAND} --build ${aarch64_dir} -j 1
     INSTALL_COMMAND ""
     BUILD_ALWAYS ON
     BUILD_BYPRODUCTS ${aarch64_tests} ${aarch64_probe}
+    DEPENDS osftde_nominal_inertia_headers
     LOG_CONFIGURE ON LOG_OUTPUT_ON_FAILURE ON)
 else()
   string(JOIN " " missing ${OSFTDE_TARGET_MISSING})

@@ -1,5 +1,6 @@
 // The Panda and Gauss-principle configurations the cross-built unit tests use
-// (test_gauss*.cpp, test_contact_controllers.cpp, test_spatial.cpp), the same
+// (test_gauss*.cpp, test_contact_controllers.cpp, test_spatial.cpp and the
+// no-allocation and FLOP-count tests), the same
 // explicit instantiation definitions as core/src/instances_*.cpp for these
 // four classes, and the Panda's kinematics and dynamics that
 // tests/unit/panda_instances.hpp declares. Under core's warning set.
