@@ -63,5 +63,11 @@ add_subdirectory(targets)
 
 if(OSFTDE_BUILD_TESTS)
   enable_testing()
+  # The cross builds (Cortex-M7 image, aarch64 unit tests; label target) before
+  # the host's test suites: ninja 1.11 starts the ready edges in the order of
+  # build.ninja, and these two long single-job edges, listed last, started
+  # 490-500 s into a 697 s clean build and ran its last 100 s alone on one of
+  # the two cores. Listed first, they start once the A_bar headers they need exist.
+  add_subdirectory(tests/target ${CMAKE_BINARY_DIR}/tests/target)
   add_subdirectory(tests)
 endif()

@@ -157,8 +157,8 @@ set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS uni
 add_subdirectory(emulator)
 add_subdirectory(hil)
 add_subdirectory(fuzz)
-# The Cortex-M7 image, cross-built with the cortex-m7 preset and run on QEMU (label target).
-add_subdirectory(target)
+# tests/target (the cross builds and their tests, label target) is added by the
+# top-level CMakeLists.txt, before this folder: see there why.
 
 # The CANopen protocol (hal/): codecs, CiA 402, PDOs, joint map, bus load, the
 # master's configuration checks, and the SocketCAN driver's error-frame
