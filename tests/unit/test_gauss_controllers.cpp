@@ -7,7 +7,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
-
 #include "alloc_counter.hpp"
 #include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osf.hpp"
@@ -268,29 +267,31 @@ TEST(GaussController, OsftdePostureBehaviourStaysInTheTaskNullSpace) {
   }
 }
 
+// With stated torque limits: without them every step latches
+// fault_invalid_model at its first check, and counting those steps would
+// prove nothing. The steps counted here compute the law (not a fault).
 TEST(GaussController, StepsAllocateNothing) {
   std::mt19937 rng(34);
   PandaState s(rng);
-  JointMeasurement<double, 7> m;
-  m.q = s.q;
-  m.qd = s.qd;
+  const JointMeasurement<double, 7> m = measurement_of(s);
   const auto refs = some_reference(rng, s);
   for (GaussMetric metric : kMetrics) {
-    PandaGauss::Config c;
-    c.model = s.model;
-    c.metric = metric;
-    c.posture = panda_posture();
-    PandaGauss g(c);
+    PandaGauss g(panda_gauss_config(s.model, metric, test::kPandaTorqueLimit));
     osftde::test::CountAllocations count;
-    for (int i = 0; i < 10; ++i) g.step(m, refs);
+    bool computed = true;
+    for (int i = 0; i < 10; ++i) computed = !is_fault(g.step(m, refs).status) && computed;
     LONGS_EQUAL(0, count.count());
+    CHECK_TRUE(computed);
   }
   PandaOsftde::Config oc;
   oc.kinematics = s.model;
   oc.nominal_inertia_inverse = s.inertia_inverse;
   oc.posture = panda_posture();
+  oc.torque_limit = test::kPandaTorqueLimit;
   PandaOsftde o(oc);
   osftde::test::CountAllocations count;
-  for (int i = 0; i < 10; ++i) o.step(m, refs);
+  bool computed = true;
+  for (int i = 0; i < 10; ++i) computed = !is_fault(o.step(m, refs).status) && computed;
   LONGS_EQUAL(0, count.count());
+  CHECK_TRUE(computed);
 }
