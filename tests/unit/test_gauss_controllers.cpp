@@ -224,9 +224,12 @@ TEST(GaussController, NonFiniteMeasurementLatchesZeroTorque) {
   CHECK_FALSE(is_fault(g.step(m, {}).status));
 }
 
+// With stated torque limits, so that the fault is the model's (without them
+// every step latches fault_invalid_model for the limits alone).
 TEST(GaussController, ModelInertiaThatIsNotPositiveDefiniteIsAFault) {
   PandaGauss::Config c;
   c.model = models::panda<double>();
+  c.torque_limit = test::kPandaTorqueLimit;
   for (int i = 0; i < 7; ++i) {
     c.model.mass[std::size_t(i)] = -c.model.mass[std::size_t(i)];
     c.model.inertia[std::size_t(i)] = -c.model.inertia[std::size_t(i)];
