@@ -24,3 +24,16 @@ set(OSFTDE_PANDA_NOMINAL_SCHEDULE_ARGS
     --half-width-rad 0.3 --points 3 --other-points 2 --norm energy
     --schedule-joints 2,4 --schedule-lower-deg -75,-165 --schedule-width-deg 20,20 --schedule-cells 3,3
     --hysteresis-deg 1 --schedule-max-norm 0.9)
+
+# Beyond the paper: a schedule for the Panda stretched (tests/sim/
+# test_singular_posture.cpp, README "Known limits"): the path from q_ready's
+# shoulder with q4 = -1.2 rad out to -0.25 rad through the singular posture
+# q4* = -0.4625 rad. One constant A_bar over that path meets the energy-norm
+# condition only at 0.95 (s = 0.26 of A at its middle); 12 cells of 5 deg over
+# q4 in [-70, -10] deg, the other joints checked +/- 0.05 rad around the path
+# (2 points each: 192 postures per cell), hold 0.37 or less.
+set(OSFTDE_PANDA_STRETCH_SCHEDULE_ARGS
+    --center-rad 0.0,-0.7853981633974483,0.0,-1.2,0.0,1.5707963267948966,0.7853981633974483
+    --half-width-rad 0.05 --points 3 --other-points 2 --norm energy
+    --schedule-joints 4 --schedule-lower-deg -70 --schedule-width-deg 5 --schedule-cells 12
+    --hysteresis-deg 0.5 --schedule-max-norm 0.5)

@@ -59,6 +59,17 @@ add_custom_command(
   COMMENT "Choosing the scheduled nominal inertia of panda (offline TDE stability check per cell)"
   VERBATIM)
 list(APPEND nominal_headers ${header})
+# ... and the Panda's for its stretched singular posture (the singular-posture crossing).
+set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_panda_stretch_schedule.hpp)
+add_custom_command(
+  OUTPUT ${header}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
+  COMMAND nominal_inertia_tool --model panda ${OSFTDE_PANDA_STRETCH_SCHEDULE_ARGS} --name panda_stretch_schedule
+          --out ${header}
+  DEPENDS nominal_inertia_tool
+  COMMENT "Choosing the scheduled nominal inertia of panda stretched (offline TDE stability check per cell)"
+  VERBATIM)
+list(APPEND nominal_headers ${header})
 add_custom_target(osftde_nominal_inertia_headers DEPENDS ${nominal_headers})
 add_library(osftde_generated INTERFACE)
 add_library(osftde::generated ALIAS osftde_generated)

@@ -85,6 +85,17 @@ class TaskHierarchy {
   // with J_i N_prev(i) = J_i - sum_{j<i} (J_i J_j|prev(j)^{A+}) J_j|prev(j)
   // by (8) unrolled (above): 2 m_i m_j N multiply-adds per higher level j
   // instead of the N x N projector update and the m_i x N x N product.
+  // The damping threshold of the task inertias (damped_task_inertia's
+  // `threshold`: directions whose singular value of J_i|prev(i) A^-1/2 is
+  // below it times |J_i|prev(i) A^-1/2|_F are damped); 1e-3 unless set. A
+  // threshold outside (0, 1) (or NaN) is refused: false, the threshold kept.
+  bool set_damping_threshold(Scalar threshold) {
+    if (!(threshold > Scalar(0) && threshold < Scalar(1))) return false;
+    damping_threshold_ = threshold;
+    return true;
+  }
+  Scalar damping_threshold() const { return damping_threshold_; }
+
   void update(const Mat<Scalar, N, N>& inertia_inverse) {
     update_levels(inertia_inverse, std::make_index_sequence<sizeof...(Dims)>{});
   }
@@ -137,11 +148,13 @@ class TaskHierarchy {
     // Scale of J A^-1 J^T before projection, so that a task the higher ones
     // have used up (lambda_inverse ~ round-off) is recognised as singular.
     const Scalar reference = t.jacobian.rowwise().squaredNorm().maxCoeff() * inertia_inverse.diagonal().maxCoeff();
-    t.damped_directions = damped_task_inertia<Scalar, M>(lambda_inverse, reference, t.task_inertia, t.conditioning);
+    t.damped_directions =
+        damped_task_inertia<Scalar, M>(lambda_inverse, reference, t.task_inertia, t.conditioning, damping_threshold_);
     t.dynamically_consistent_inverse.noalias() = ainv_jt * t.task_inertia;
   }
 
   Levels levels_{};
+  Scalar damping_threshold_ = PseudoInverseSettings<Scalar>().relative_threshold;
 };
 
 }  // namespace osftde

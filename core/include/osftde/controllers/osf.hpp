@@ -39,9 +39,12 @@ class OsfController : public ControllerBase<Model, Tasks...> {
     Gains gains{};
     Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
     NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
+    // The task inertias' damping threshold, as OsftdeController's (in (0, 1), else every step faults).
+    Scalar singularity_damping = Scalar(1e-3);
   };
 
-  explicit OsfController(const Config& config) : Base(config.torque_limit), config_(config) {
+  explicit OsfController(const Config& config)
+      : Base(config.torque_limit), config_(config), damping_valid_(stack_.hierarchy.set_damping_threshold(config.singularity_damping)) {
     prepare_task_context(config_.inertia_model, stack_.context);
   }
 
@@ -53,6 +56,7 @@ class OsfController : public ControllerBase<Model, Tasks...> {
   using Base::guard_;
   Config config_;
   Stack stack_{};
+  bool damping_valid_;  // after stack_, whose hierarchy its initialiser sets
 };
 
 // Out of the class (not inline): the shipped configurations are compiled once.
@@ -60,6 +64,10 @@ template <typename Model, typename... Tasks>
 auto OsfController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m, const References& refs)
     -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
+  if (!damping_valid_) {
+    guard_.trip(StepStatus::fault_invalid_model, out);
+    return out;
+  }
   if (!this->admit(m, refs, out)) return out;
   update_task_context(config_.inertia_model, m.q, m.qd, /*with_jdot_qdot=*/true, stack_.context);
   stack_.load_jacobians();

@@ -83,6 +83,33 @@
 // sat(s_i / phi) - delta_i for an estimation error delta_i in x-ddot_i: the
 // error of (21) is driven back instead of being integrated by the PD alone.
 //
+// Damped levels (always on; a posture where no level is damped runs the
+// paper's step above, bit for bit). Near a singular posture the task inertia
+// is damped (linalg.hpp, damped_task_inertia): along a direction of
+// J_i|prev(i) A_bar^-1 J_i|prev(i)^T whose eigenvalue sigma^2 is below eps^2,
+// Lambda_bar_i is 1/eps^2 instead of 1/sigma^2. Then (11) no longer holds:
+// Lambda_bar_i J_i|prev(i) A_bar^-1 Gamma = P_i F_i + (the other levels' forces,
+// which the damping no longer keeps out), with P_i = sigma^2/eps^2 < 1 along that
+// direction, and the delayed term F_i(t-L) - Lambda_bar_i J_i|prev(i)
+// q-ddot(t-L) (with A = A_bar) becomes (J^{A_bar+})^T H + (I - P_i) F_i(t-L) +
+// the others' leak: the part (1 - P_i) of the last force is fed back whole,
+// an integrator along the damped direction (1 - P_i -> 1 as sigma -> 0) that
+// winds the force up where the arm cannot move and undoes the damping (its DC
+// gain is Lambda_bar_i / P_i = 1/sigma^2, the undamped task inertia). At a step
+// where a level is damped, every level's F_i(t-L) is therefore stored as what
+// (11) says it is, F_i = J_i|prev(i)^{A_bar+ T} Gamma (Gamma the whole torque
+// computed, posture included; the anti-windup term below then makes it the
+// torque applied), so that the delayed term is exactly
+//   J_i|prev(i)^{A_bar+ T} (Gamma(t-L) - A_bar q-ddot(t-L)) = (J_i|prev(i)^{A_bar+})^T H
+// for any damping. Undamped, both are F_i (by (7)) up to round-off, so the
+// switch at the onset of damping (P_i = 1 there) is continuous. With the
+// posture behaviour the torque is then Gamma(t-L) + A_bar (q-ddot_cmd -
+// q-ddot(t-L)), q-ddot_cmd = A_bar^-1 (sum_i J_i|prev(i)^T Lambda_bar_i a_i + N^T
+// A_bar q-ddot_posture), because sum_i J_i|prev(i)^T J_i|prev(i)^{A_bar+ T} + N^T
+// = I with the damped factors too: the joint-space time-delay loop, whose
+// stability condition (||I - A^-1 A_bar|| < 1) does not depend on the
+// hierarchy or its damping (tests/sim/test_singular_posture.cpp).
+//
 // The configuration-scheduled A_bar (schedule; nullptr = the paper's constant
 // A_bar). A table of A_bar_c and A_bar_c^-1 over cells of the joints that
 // change A(q) the most (osftde/nominal_inertia_table.hpp), each inverted and
@@ -157,7 +184,6 @@
 #include "osftde/task_stack.hpp"
 
 namespace osftde {
-
 template <typename Model, typename... Tasks>
 class OsftdeController : public ControllerBase<Model, Tasks...> {
   using Base = ControllerBase<Model, Tasks...>;
@@ -177,6 +203,11 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     Gains gains{};
     Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
     NullSpacePosture<Scalar, N> posture{};     // optional behaviour in the residual null space
+    // Singularity damping (task_hierarchy.hpp): a task direction is damped where its singular value
+    // of J_i|prev(i) A_bar^-1/2 is below this times |J_i|prev(i) A_bar^-1/2|_F; in (0, 1), else every
+    // step latches fault_invalid_model. 1e-3 (the paper's step unchanged away from singular postures);
+    // through the stretched Panda OSFTDE needs 1e-2 (tests/sim/test_singular_posture.cpp).
+    Scalar singularity_damping = Scalar(1e-3);
     int max_delay_periods = 4;                 // longest interval the estimate bridges, in L (StepInterval)
     // The estimate's first-order low-pass Q, cutoff f_c [Hz]; 0 = off (the paper's estimate).
     Scalar estimate_filter_cutoff = Scalar(0);
@@ -213,6 +244,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
         estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)),
         interaction_check_(check_interactions<Scalar, Tasks...>(config.interaction, kHybridAllowed)) {
     prepare_task_context(config_.kinematics, stack_.context);
+    if (!stack_.hierarchy.set_damping_threshold(config.singularity_damping)) nominal_inertia_valid_ = false;
   }
 
   bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
@@ -380,6 +412,17 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     tau.noalias() += level.task_consistent_jacobian.transpose() * force_change;
   }
 
+  // At a damped level, F_i(t-L) for the next step's estimate (15) is what
+  // (11) says the task force is, Lambda_bar_i J_i|prev(i) A_bar^-1 Gamma =
+  // J_i|prev(i)^{A_bar+ T} Gamma, for every level (head of this file, "Damped
+  // levels"). Out of line: the paper's path keeps its code and its cost.
+  [[gnu::noinline]] void delayed_forces_from_torque(const Vec<Scalar, N>& tau) {
+    stack_.hierarchy.for_each_level([&](const auto& level, auto index) {
+      constexpr int I = decltype(index)::value;
+      std::get<I>(memory_).force.noalias() = level.dynamically_consistent_inverse.transpose() * tau;
+    });
+  }
+
   template <int M>
   struct DelayedTask {
     Vec<Scalar, M> force = Vec<Scalar, M>::Zero();                          // F_i(t-L)
@@ -544,7 +587,11 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
   qd_delayed_ = m.qd;
   have_estimate_ = have_history_;  // this step estimated (Q's states are set) iff it had history
   have_history_ = true;
-  if (!guard_.finish(tau, stack_.any_singular(), out, stack_.conditioning())) have_history_ = false;
+  const bool singular = stack_.any_singular();
+  // Near a singular posture (a damped level, beyond the paper): the delayed
+  // forces (11) from the torque (head of this file, "Damped levels").
+  if (singular) delayed_forces_from_torque(tau);
+  if (!guard_.finish(tau, singular, out, stack_.conditioning())) have_history_ = false;
   torque_computed_ = tau;
   torque_applied_ = out.torque;  // what the drives apply until the next step, unless the loop says otherwise
   return out;
