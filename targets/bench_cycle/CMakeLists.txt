@@ -136,6 +136,13 @@ endforeach()
 # is one symbol, and the linker keeps the first copy it meets: the timed
 # rows and the twins' inputs stay on the -O3 copies (with the twins first,
 # the FLOP counts of the rows whose eigensolver iterates moved).
+# And core's compiled instances (the controllers' steps every timed row calls)
+# before all of them: a kernel that core's -O3 step calls out of line (GCC's
+# inlining decides, and a change of core can flip it) must bind to core's own
+# -O3 copy, not to the first counting unit's -O0 one. At e0ccfd7 the Panda
+# counting unit's -O0 copy of Eigen's 3x3 copy loop came first and OSFTDE's
+# Panda step counted 8,782 instructions instead of 5,822 (callgrind).
+target_sources(bench_cycle PRIVATE $<TARGET_OBJECTS:osftde_core>)
 foreach(lib 2_prioritised 2_gauss 3_prioritised 3_gauss 2_3_counted 5_prioritised 5_gauss 5_counted
             7_prioritised 7_gauss 7_counted 12_prioritised 12_gauss 12_counted
             panda_prioritised panda_gauss panda_counted dart kdl)

@@ -20,15 +20,20 @@ using osftde::sim::OpCounts;
 
 // osf_dart / osf_kdl: the OSF law of osf.hpp written a second time on DART and
 // on Orocos KDL (Panda only, built only when the library is found).
-enum class Kind { osftde, osf, pseudo_inverse, gauss_m2, gauss_m1, gauss_identity, gauss_torque_limit, osf_dart, osf_kdl };
+// osftde_scheduled: OSFTDE with the configuration-scheduled A_bar (Panda only,
+// the generated 9-cell table over joints 2 and 4; the input stays in one cell).
+enum class Kind {
+  osftde, osf, pseudo_inverse, gauss_m2, gauss_m1, gauss_identity, gauss_torque_limit, osf_dart, osf_kdl, osftde_scheduled
+};
 constexpr Kind kAllKinds[] = {Kind::osftde,   Kind::osf,            Kind::pseudo_inverse,
                               Kind::gauss_m2, Kind::gauss_m1,       Kind::gauss_identity,
-                              Kind::gauss_torque_limit, Kind::osf_dart, Kind::osf_kdl};
+                              Kind::gauss_torque_limit, Kind::osf_dart, Kind::osf_kdl, Kind::osftde_scheduled};
 constexpr const char* to_string(Kind k) {
   constexpr const char* names[] = {"osftde",         "osf",      "pseudo_inverse", "gauss_m2", "gauss_m1",
-                                   "gauss_identity", "gauss_torque_limit", "osf_dart", "osf_kdl"};
+                                   "gauss_identity", "gauss_torque_limit", "osf_dart", "osf_kdl", "osftde_scheduled"};
   return names[int(k)];
 }
+constexpr bool is_osftde(Kind k) { return k == Kind::osftde || k == Kind::osftde_scheduled; }
 constexpr bool is_gauss(Kind k) {
   return k == Kind::gauss_m2 || k == Kind::gauss_m1 || k == Kind::gauss_identity || k == Kind::gauss_torque_limit;
 }

@@ -15,7 +15,9 @@
 // are not the response of a plant to the torques, which is all a cost
 // benchmark needs. OSFTDE's A_bar = s A(q0) (s = 1 on the chains, its inverse
 // computed once here; on the Panda the generated header's, s = 0.5786, a
-// constant under-estimate: cmake/panda_nominal_inertia.cmake). The
+// constant under-estimate: cmake/panda_nominal_inertia.cmake; the
+// osftde_scheduled row: the generated 9-cell schedule, the input's postures all
+// in its middle cell, so the row times the cell check, not a switch). The
 // input, gains, posture behaviour and A_bar are sim/step_replay.hpp's, which
 // the Cortex-M7 image's Panda run replays too.
 #pragma once
@@ -38,6 +40,7 @@
 #include "osftde/controllers/pseudo_inverse.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/sim/step_replay.hpp"
+#include "osftde_generated/nominal_inertia_panda_schedule.hpp"
 #include "osftde/spatial_tasks.hpp"
 #include "timer.hpp"
 
@@ -149,6 +152,10 @@ struct ControllerFor<Kind::osftde, Model, Tasks...> {
   using type = osftde::OsftdeController<Model, Tasks...>;
 };
 template <typename Model, typename... Tasks>
+struct ControllerFor<Kind::osftde_scheduled, Model, Tasks...> {
+  using type = osftde::OsftdeController<Model, Tasks...>;
+};
+template <typename Model, typename... Tasks>
 struct ControllerFor<Kind::osf, Model, Tasks...> {
   using type = osftde::OsfController<Model, Tasks...>;
 };
@@ -187,10 +194,11 @@ std::unique_ptr<ControllerOf<K, S, R, Tasks...>> make_controller(const Point<R>&
   typename C::Config config{};
   config.gains = std::make_tuple(benchmark_gains<S, Tasks::dim>()...);
   config.torque_limit.setConstant(S(1e9));  // open loop: keep the clamp from engaging
-  if constexpr (K == Kind::osftde) {
+  if constexpr (is_osftde(K)) {
     config.kinematics = model;
     config.nominal_inertia_inverse = point.nominal_inertia_inverse.template cast<S>();
     config.period = S(kPeriod);
+    if constexpr (K == Kind::osftde_scheduled) config.schedule = &osftde::generated::panda_schedule;
   } else if constexpr (K == Kind::osf) {
     config.inertia_model = model;
     config.nonlinear_model = model;
@@ -205,8 +213,8 @@ std::unique_ptr<ControllerOf<K, S, R, Tasks...>> make_controller(const Point<R>&
   }
   if constexpr (Behaviour) config.posture = benchmark_null_space_posture<S, R::dof>(point.q0);
   auto controller = std::make_unique<C>(config);
-  if constexpr (K == Kind::osftde) {
-    // An OSFTDE that refused A_bar^-1 would time its fault path (zero torque).
+  if constexpr (is_osftde(K)) {
+    // An OSFTDE that refused A_bar^-1 (or its schedule) would time its fault path (zero torque).
     if (!controller->nominal_inertia_valid()) {
       std::fprintf(stderr, "bench_cycle: OSFTDE refused the %s benchmark's A_bar^-1 (not symmetric positive definite)\n",
                    R::name);

@@ -153,7 +153,7 @@ double mean_task_dim(const CaseInfo& info) {
 double table2(const CaseInfo& info) {
   if (info.posture == Posture::null_space_behaviour) return NAN;
   if (info.kind == Kind::osf || is_peer(info.kind)) return osftde::sim::table2_osf_flops(info.n, info.k, mean_task_dim(info));
-  if (info.kind == Kind::osftde) return osftde::sim::table2_osftde_flops(info.n, info.k, mean_task_dim(info));
+  if (is_osftde(info.kind)) return osftde::sim::table2_osftde_flops(info.n, info.k, mean_task_dim(info));
   return NAN;
 }
 
@@ -468,6 +468,15 @@ int run_benchmark(const Options& o, const CaseList& timed, const CaseList& count
     } else {
       std::printf("n/a (osf:panda:2b not selected)\n");
     }
+  }
+
+  // The scheduled A_bar's cost beside the constant one (same law, same input).
+  if (const Result* sch = find(Kind::osftde_scheduled, Robot::panda, 7, 2, true)) {
+    if (const Result* tde = find(Kind::osftde, Robot::panda, 7, 2, true))
+      std::printf("panda osftde_scheduled (9-cell A_bar, no switch): median %.0f ns against %.0f ns constant (%+.1f %%); "
+                  "FLOPs %.0f / %.0f\n",
+                  sch->time.median, tde->time.median, 100.0 * (sch->time.median / tde->time.median - 1.0), sch->flops(),
+                  tde->flops());
   }
 
   // The OSF law on DART and on KDL beside ours.

@@ -19,7 +19,8 @@
 //
 // Rows, prioritised: osftde, osf, pseudo_inverse x k = 1, 2, 3 (k = 3: + joint
 // posture as a level); on the Panda also osftde, osf at 2b (position +
-// orientation + null-space posture behaviour, the target configuration).
+// orientation + null-space posture behaviour, the target configuration), and
+// osftde_scheduled at 2b (the same with the scheduled A_bar).
 // Gauss: the four metrics x {position; position + orientation stacked into one
 // task}, posture u0 on (one controller type per task stack serves all four).
 #include "cases.hpp"
@@ -55,6 +56,7 @@ void add_cases(CaseList& out) {
   stacks(std::integral_constant<Kind, Kind::pseudo_inverse>{});
   if constexpr (R::id == Robot::panda) {
     add<S, R, Kind::osftde, true, P, O>(out, in);
+    add<S, R, Kind::osftde_scheduled, true, P, O>(out, in);
     add<S, R, Kind::osf, true, P, O>(out, in);
   }
 }

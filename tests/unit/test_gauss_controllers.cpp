@@ -243,6 +243,28 @@ TEST(GaussController, ModelInertiaThatIsNotPositiveDefiniteIsAFault) {
   CHECK_TRUE(g.faulted());
 }
 
+// A metric that is none of the four (a corrupt Config: the enum holds any byte)
+// has no law to run: fault_invalid_model, zero torque, latched.
+TEST(GaussController, AMetricThatIsNoneOfTheFourIsAFault) {
+  PandaGauss::Config c;
+  c.model = models::panda<double>();
+  c.torque_limit = test::kPandaTorqueLimit;
+  c.metric = static_cast<GaussMetric>(4);
+  PandaGauss g(c);
+  JointMeasurement<double, 7> m;
+  m.q << 0, -0.3, 0, -2.0, 0, 1.8, 0.8;
+  m.qd.setZero();
+  for (int k = 0; k < 2; ++k) {
+    const auto out = g.step(m, {});
+    CHECK_TRUE(out.status == StepStatus::fault_invalid_model);
+    CHECK_TRUE(out.torque.isZero(0.0));
+  }
+  CHECK_TRUE(g.faulted());
+  c.metric = GaussMetric::inverse_inertia;  // the same Config with a metric runs
+  PandaGauss h(c);
+  CHECK_FALSE(is_fault(h.step(m, {}).status));
+}
+
 // OSFTDE's null-space posture acts only in the residual null space of the
 // tasks with respect to A_bar: J A_bar^-1 (Gamma_with - Gamma_without) = 0.
 TEST(GaussController, OsftdePostureBehaviourStaysInTheTaskNullSpace) {

@@ -198,6 +198,9 @@ auto GaussController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& m
       lost = torque_limit_metric_control_law<Scalar, N, K>(inertia_inverse, a, b, u1, c_plus_g, config_.torque_limit,
                                                            u, config_.pseudo_inverse, &conditioning);
       break;
+    default:  // not a metric (a corrupt Config): no law to run
+      guard_.trip(StepStatus::fault_invalid_model, out);
+      return out;
   }
   guard_.finish(u, lost > 0, out, conditioning);
   return out;
