@@ -248,7 +248,7 @@ TEST(SingularPosture, OsfCrossesTheStretchedPandaAndRecovers) {
   const Crossing c = build_and_cross<C>("osf", cfg);
   // Measured: max 5.5e-5 m, 3.2e-7 m in the last second, torque steps below
   // 0.08 N m, no saturation; conditioning down to 6.0e-9 (damped). With the
-  // default damping threshold 1e-3 it crosses too, but one torque step of
+  // damping threshold 1e-3 (the default before) it crosses too, but one torque step of
   // 110 N m and 11 saturated cycles get through at the crossing (max 9.6e-4 m).
   check_crossing(c, 1e-3, 1e-6);
   CHECK_TRUE(c.min_conditioning < 1e-6);

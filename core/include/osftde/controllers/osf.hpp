@@ -39,8 +39,9 @@ class OsfController : public ControllerBase<Model, Tasks...> {
     Gains gains{};
     Vec<Scalar, N> torque_limit = unstated_limits<Scalar, N>();  // [N m], required (none: every step faults)
     NullSpacePosture<Scalar, N> posture{};  // optional behaviour in the residual null space
-    // The task inertias' damping threshold, as OsftdeController's (in (0, 1), else every step faults).
-    Scalar singularity_damping = Scalar(1e-3);
+    // The task inertias' damping threshold, as OsftdeController's (in (0, 1), else every step faults;
+    // 1e-2: at 1e-3 a 110 N m torque step gets through at the stretched Panda's singular posture).
+    Scalar singularity_damping = Scalar(1e-2);
   };
 
   explicit OsfController(const Config& config)

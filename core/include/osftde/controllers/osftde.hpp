@@ -205,9 +205,9 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
     NullSpacePosture<Scalar, N> posture{};     // optional behaviour in the residual null space
     // Singularity damping (task_hierarchy.hpp): a task direction is damped where its singular value
     // of J_i|prev(i) A_bar^-1/2 is below this times |J_i|prev(i) A_bar^-1/2|_F; in (0, 1), else every
-    // step latches fault_invalid_model. 1e-3 (the paper's step unchanged away from singular postures);
-    // through the stretched Panda OSFTDE needs 1e-2 (tests/sim/test_singular_posture.cpp).
-    Scalar singularity_damping = Scalar(1e-3);
+    // step latches fault_invalid_model. 1e-2: through the stretched Panda 1e-3 and 5e-3 lose the arm
+    // (tests/sim/test_singular_posture.cpp); every scenario of the main job is the same to the bit.
+    Scalar singularity_damping = Scalar(1e-2);
     int max_delay_periods = 4;                 // longest interval the estimate bridges, in L (StepInterval)
     // The estimate's first-order low-pass Q, cutoff f_c [Hz]; 0 = off (the paper's estimate).
     Scalar estimate_filter_cutoff = Scalar(0);
