@@ -37,39 +37,25 @@ foreach(variant paper_arm paper_arm_alternating_5pct panda panda_alternating_10p
     VERBATIM)
   list(APPEND nominal_headers ${header})
 endforeach()
-# Beyond the paper: the scheduled A_bar of the paper's arm, for the model of the
-# sweep's rows (params_5pct: the alternating +5/-5/+5 % model).
-set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_paper_arm_alternating_5pct_schedule.hpp)
-add_custom_command(
-  OUTPUT ${header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
-  COMMAND nominal_inertia_tool --model paper_arm_alternating_5pct ${OSFTDE_NOMINAL_SCHEDULE_ARGS}
-          --name paper_arm_alternating_5pct_schedule --out ${header}
-  DEPENDS nominal_inertia_tool
-  COMMENT "Choosing the scheduled nominal inertia of paper_arm_alternating_5pct (offline TDE stability check per cell)"
-  VERBATIM)
-list(APPEND nominal_headers ${header})
-# ... and the Panda's (exact model), for host_sim's larger figure eights.
-set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_panda_schedule.hpp)
-add_custom_command(
-  OUTPUT ${header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
-  COMMAND nominal_inertia_tool --model panda ${OSFTDE_PANDA_NOMINAL_SCHEDULE_ARGS} --name panda_schedule --out ${header}
-  DEPENDS nominal_inertia_tool
-  COMMENT "Choosing the scheduled nominal inertia of panda (offline TDE stability check per cell)"
-  VERBATIM)
-list(APPEND nominal_headers ${header})
-# ... and the Panda's for its stretched singular posture (the singular-posture crossing).
-set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_panda_stretch_schedule.hpp)
-add_custom_command(
-  OUTPUT ${header}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
-  COMMAND nominal_inertia_tool --model panda ${OSFTDE_PANDA_STRETCH_SCHEDULE_ARGS} --name panda_stretch_schedule
-          --out ${header}
-  DEPENDS nominal_inertia_tool
-  COMMENT "Choosing the scheduled nominal inertia of panda stretched (offline TDE stability check per cell)"
-  VERBATIM)
-list(APPEND nominal_headers ${header})
+# Beyond the paper: configuration-scheduled A_bar tables, one custom command
+# each: name, model, then the tool's arguments (the grids and criteria above).
+function(osftde_nominal_schedule name model)
+  set(header ${OSFTDE_GENERATED_DIR}/osftde_generated/nominal_inertia_${name}.hpp)
+  add_custom_command(
+    OUTPUT ${header}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${OSFTDE_GENERATED_DIR}/osftde_generated
+    COMMAND nominal_inertia_tool --model ${model} ${ARGN} --name ${name} --out ${header}
+    DEPENDS nominal_inertia_tool
+    COMMENT "Choosing the scheduled nominal inertia ${name} (offline TDE stability check per cell)"
+    VERBATIM)
+  set(nominal_headers ${nominal_headers} ${header} PARENT_SCOPE)
+endfunction()
+# The paper's arm, for the model of the sweep's rows (params_5pct: the alternating +5/-5/+5 % model).
+osftde_nominal_schedule(paper_arm_alternating_5pct_schedule paper_arm_alternating_5pct ${OSFTDE_NOMINAL_SCHEDULE_ARGS})
+# The Panda (exact model), for host_sim's larger figure eights.
+osftde_nominal_schedule(panda_schedule panda ${OSFTDE_PANDA_NOMINAL_SCHEDULE_ARGS})
+# The Panda stretched through its singular posture (the singular-posture crossing).
+osftde_nominal_schedule(panda_stretch_schedule panda ${OSFTDE_PANDA_STRETCH_SCHEDULE_ARGS})
 add_custom_target(osftde_nominal_inertia_headers DEPENDS ${nominal_headers})
 add_library(osftde_generated INTERFACE)
 add_library(osftde::generated ALIAS osftde_generated)

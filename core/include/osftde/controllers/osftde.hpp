@@ -242,9 +242,9 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
                                                : valid_nominal_inertia_inverse(config.nominal_inertia_inverse,
                                                                                nominal_inertia_)),
         estimate_filter_pole_(estimate_filter_pole(config.estimate_filter_cutoff, config.period)),
-        interaction_check_(check_interactions<Scalar, Tasks...>(config.interaction, kHybridAllowed)) {
+        interaction_check_(check_interactions<Scalar, Tasks...>(config.interaction, kHybridAllowed)),
+        damping_valid_(stack_.hierarchy.set_damping_threshold(config.singularity_damping)) {
     prepare_task_context(config_.kinematics, stack_.context);
-    if (!stack_.hierarchy.set_damping_threshold(config.singularity_damping)) nominal_inertia_valid_ = false;
   }
 
   bool nominal_inertia_valid() const { return nominal_inertia_valid_; }
@@ -453,6 +453,7 @@ class OsftdeController : public ControllerBase<Model, Tasks...> {
   long switches_ = 0;
   static constexpr bool kHybridAllowed = false;                         // hybrid is the Gauss law's only
   InteractionCheck interaction_check_;                                  // of Config::interaction
+  bool damping_valid_;                                                  // Config::singularity_damping in (0, 1)
 };
 
 // Defined out of the class (not inline), so that the configurations compiled
@@ -462,7 +463,7 @@ auto OsftdeController<Model, Tasks...>::step(const JointMeasurement<Scalar, N>& 
                                              const StepInterval<Scalar, N>& since,
                                              const WrenchMeasurement<Scalar>& wrench) -> StepOutput<Scalar, N> {
   StepOutput<Scalar, N> out;
-  if (!nominal_inertia_valid_ || !interaction_check_.valid) {
+  if (!nominal_inertia_valid_ || !damping_valid_ || !interaction_check_.valid) {
     guard_.trip(StepStatus::fault_invalid_model, out);
     return out;
   }
