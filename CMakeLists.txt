@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.22)
 project(osftde_firmware VERSION 0.1.0 LANGUAGES CXX)
 
 # Operational Space Formulation with Time-Delay Estimation: firmware core,
-# baselines, plant model, scenarios and tests. See README.md and DESIGN notes.
+# baselines, plant model, scenarios and tests. See README.md and docs/.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -13,6 +13,24 @@ option(OSFTDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(OSFTDE_EIGEN_MALLOC_GUARD "Define EIGEN_RUNTIME_NO_MALLOC so tests can forbid Eigen heap use" OFF)
 option(OSFTDE_EIGEN_NAN_INIT "Define EIGEN_INITIALIZE_MATRICES_BY_NAN: a matrix read before it is written is NaN" OFF)
 option(OSFTDE_BUILD_TESTS "Build the CppUTest suites" ON)
+# The parts of the test suite that need more than the host's compiler. Off,
+# the host part (unit, sim, CANopen, examples, docs) still builds and runs,
+# and configure says what is left out; ./osftde.sh test turns both on.
+option(OSFTDE_TARGET_TESTS "Cross-build the Cortex-M7 image and the aarch64 unit tests and run them (label target; needs the cross toolchains and QEMU)" OFF)
+option(OSFTDE_HIL_TESTS "Run the hardware-in-the-loop checks over vcan (label hil; natively or in a QEMU guest)" OFF)
+
+# The quick loop's compiler cache (preset host-quick): a rebuild whose sources
+# did not change in content (a touched header, a switched branch and back)
+# compiles nothing again.
+option(OSFTDE_CCACHE "Compile through ccache (Debian package ccache), if it is installed" OFF)
+if(OSFTDE_CCACHE)
+  find_program(OSFTDE_CCACHE_PROGRAM ccache)
+  if(OSFTDE_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${OSFTDE_CCACHE_PROGRAM})
+  else()
+    message(WARNING "OSFTDE_CCACHE=ON but ccache is not installed (apt-get install ccache): compiling without it")
+  endif()
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -60,6 +78,7 @@ add_subdirectory(core)
 add_subdirectory(hal)
 add_subdirectory(sim)
 add_subdirectory(targets)
+add_subdirectory(examples)
 
 if(OSFTDE_BUILD_TESTS)
   enable_testing()
@@ -68,6 +87,19 @@ if(OSFTDE_BUILD_TESTS)
   # build.ninja, and these two long single-job edges, listed last, started
   # 490-500 s into a 697 s clean build and ran its last 100 s alone on one of
   # the two cores. Listed first, they start once the A_bar headers they need exist.
-  add_subdirectory(tests/target ${CMAKE_BINARY_DIR}/tests/target)
+  if(OSFTDE_TARGET_TESTS)
+    add_subdirectory(tests/target ${CMAKE_BINARY_DIR}/tests/target)
+  endif()
   add_subdirectory(tests)
+  set(left_out "")
+  if(NOT OSFTDE_TARGET_TESTS)
+    list(APPEND left_out "the target tests (Cortex-M7 image, aarch64 unit tests: -DOSFTDE_TARGET_TESTS=ON)")
+  endif()
+  if(NOT OSFTDE_HIL_TESTS)
+    list(APPEND left_out "the HIL checks over vcan (-DOSFTDE_HIL_TESTS=ON)")
+  endif()
+  if(left_out)
+    list(JOIN left_out "; " left_out)
+    message(STATUS "Tests left out of this build: ${left_out}")
+  endif()
 endif()

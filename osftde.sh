@@ -1,12 +1,21 @@
 #!/usr/bin/env bash
-# The two README commands.
-#   ./osftde.sh main   install what is missing, build host-release, run both papers' scenarios, plot
-#   ./osftde.sh test   install what is missing, build host-debug (clang, ASan/UBSan, Eigen malloc guard), run all tests
+# The README's commands.
+#   ./osftde.sh main    install what is missing, build host-release, run the experiments, plot,
+#                       write results/report.md (and stamp results/provenance.json)
+#   ./osftde.sh test    install what is missing, build host-debug (clang, ASan/UBSan, Eigen malloc
+#                       guard) with the cross builds and the HIL checks, run every test (CI: .ci/run)
+#   ./osftde.sh test --host-only
+#                       the same without the cross builds and the HIL checks (no cross toolchains,
+#                       no QEMU needed); says what it left out
+#   ./osftde.sh quick   the edit-compile-test loop: build host-quick (no sanitizers, no cross
+#                       builds) and run the unit and sim tests
+#   ./osftde.sh docs    re-render the docs' measured tables and results/report.md from results/
 set -euo pipefail
 cd "$(dirname "$0")"
 
 # Debian 12 packages each command needs.
-PKGS_BUILD=(cmake ninja-build g++ pkg-config libeigen3-dev libcpputest-dev liburdfdom-dev)
+PKGS_BUILD=(cmake ninja-build g++ pkg-config python3 libeigen3-dev libcpputest-dev liburdfdom-dev
+            libcli11-dev nlohmann-json3-dev libyaml-cpp-dev)
 PKGS_PLOT=(python3-matplotlib)
 # The HIL tests: vcan natively where the kernel has it, else a QEMU guest booting
 # Debian's kernel (which has CAN as modules) over the host's root file system;
@@ -42,6 +51,10 @@ ensure_packages() {
 
 jobs=$(nproc 2>/dev/null || echo 2)
 
+# The JSON summaries of the main job and where they came from (results/provenance.json).
+MAIN_RESULTS=(paper_table1.json paper_amplitude_sweep.json gauss_table1.json gauss_larger_eights.json
+              contact_table.json sensing_study.json)
+
 case "${1:-}" in
   main)
     ensure_packages "${PKGS_BUILD[@]}" "${PKGS_PLOT[@]}"
@@ -55,15 +68,36 @@ case "${1:-}" in
     /usr/bin/python3 sim/scripts/plot_paper_table1.py results
     /usr/bin/python3 sim/scripts/plot_gauss_table1.py results
     /usr/bin/python3 sim/scripts/plot_contact.py results
+    (cd results && OSFTDE_RESULTS="$PWD" /usr/bin/python3 ../sim/scripts/report.py stamp "${MAIN_RESULTS[@]}" --command ./osftde.sh main)
+    /usr/bin/python3 sim/scripts/report.py write results
+    echo "osftde.sh: results/report.md; ./osftde.sh docs puts these figures into docs/"
     ;;
   test)
-    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}" "${PKGS_TARGET[@]}"
-    cmake --preset host-debug >/dev/null
-    cmake --build --preset host-debug -j "$jobs"
-    ctest --preset host-debug -j "$jobs"
+    if [ "${2:-}" = "--host-only" ]; then
+      ensure_packages "${PKGS_BUILD[@]}" "${PKGS_CLANG[@]}"
+      cmake --preset host-debug -DOSFTDE_TARGET_TESTS=OFF -DOSFTDE_HIL_TESTS=OFF >/dev/null
+      cmake --build --preset host-debug -j "$jobs"
+      ctest --preset host-debug -j "$jobs"
+      echo "osftde.sh: left out: the target tests (Cortex-M7 image, aarch64) and the HIL checks over vcan;" \
+           "./osftde.sh test runs them"
+    else
+      ensure_packages "${PKGS_BUILD[@]}" "${PKGS_HIL[@]}" "${PKGS_CLANG[@]}" "${PKGS_TARGET[@]}"
+      cmake --preset host-debug -DOSFTDE_TARGET_TESTS=ON -DOSFTDE_HIL_TESTS=ON >/dev/null
+      cmake --build --preset host-debug -j "$jobs"
+      ctest --preset host-debug -j "$jobs"
+    fi
+    ;;
+  quick)
+    ensure_packages "${PKGS_BUILD[@]}" "${PKGS_CLANG[@]}" ccache
+    cmake --preset host-quick >/dev/null
+    cmake --build --preset host-quick -j "$jobs" --target osftde_quick_tests
+    ctest --preset host-quick -j "$jobs" -L "unit|sim"
+    ;;
+  docs)
+    python3 sim/scripts/report.py docs
     ;;
   *)
-    echo "usage: $0 main|test" >&2
+    echo "usage: $0 main | test [--host-only] | quick | docs" >&2
     exit 2
     ;;
 esac

@@ -3,7 +3,10 @@ add_library(osftde_sim STATIC src/paper_case.cpp src/paper_scenario.cpp src/pape
             src/overactuated_scenario.cpp src/plant_instances.cpp src/sensing_study.cpp)
 add_library(osftde::sim ALIAS osftde_sim)
 target_include_directories(osftde_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(osftde_sim PUBLIC osftde::core osftde::hal osftde::hal_linux)
+# The results' JSON documents (paper_report, gauss_scenario, contact_scenario,
+# overactuated_scenario): nlohmann::ordered_json, its forward header in sim's.
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(osftde_sim PUBLIC osftde::core osftde::hal osftde::hal_linux nlohmann_json::nlohmann_json)
 target_compile_options(osftde_sim PRIVATE ${OSFTDE_WARNINGS})
 
 # The paper's OSFTDE row in single precision (run_paper_osftde_float): its own
@@ -23,6 +26,18 @@ add_library(osftde::urdf ALIAS osftde_urdf)
 target_include_directories(osftde_urdf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(osftde_urdf PUBLIC osftde::core PRIVATE urdfdom::urdfdom_model)
 target_compile_options(osftde_urdf PRIVATE ${OSFTDE_WARNINGS})
+
+# The bus file (host only): a robot's CANopen bus in YAML (docs/bus-file.md),
+# read with Debian 12's yaml-cpp 0.7 (its CMake package's target is `yaml-cpp`,
+# without a namespace), converted to the master's and the joint map's
+# fixed-size configurations, or written as a header for a target without a
+# file system.
+find_package(yaml-cpp 0.7 CONFIG REQUIRED)
+add_library(osftde_bus_file STATIC src/bus_file.cpp)
+add_library(osftde::bus_file ALIAS osftde_bus_file)
+target_include_directories(osftde_bus_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(osftde_bus_file PUBLIC osftde::hal PRIVATE yaml-cpp)
+target_compile_options(osftde_bus_file PRIVATE ${OSFTDE_WARNINGS})
 
 # The offline nominal-inertia search (host only, header-only): for the build-time
 # tool, which must not wait for the scenarios above to compile.

@@ -9,12 +9,13 @@ pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
 add_library(osftde_test_support OBJECT support/main.cpp support/alloc_counter.cpp)
 target_link_libraries(osftde_test_support PUBLIC PkgConfig::CPPUTEST osftde::core)
 target_include_directories(osftde_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-if(OSFTDE_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  # Under clang, CppUTest's leak detector (its operator new macros) and ASan's
-  # operator new collide; CppUTest says so and asks for this. Leaks are still
-  # caught: ASan's LeakSanitizer checks every test binary at exit.
-  target_compile_definitions(osftde_test_support PUBLIC CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
-endif()
+# CppUTest's own leak detector redefines `new` for every file after its
+# headers; with the unity builds a later source's standard headers then break
+# (and under clang its operator new collides with ASan's; CppUTest asks for
+# this define). Leaks are caught by LeakSanitizer in the sanitized test build
+# (./osftde.sh test), which checks every test binary at exit; the quick loop
+# (no sanitizers) does not check for leaks.
+target_compile_definitions(osftde_test_support PUBLIC CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
 # Count every malloc-family call made from code linked into the test binaries
 # (ours, Eigen's inline code, CppUTest's operator new).
 target_link_options(osftde_test_support PUBLIC
@@ -64,7 +65,8 @@ foreach(model panda paper_3dof_arm)
     OUTPUT ${urdf_file} ${header}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${urdf_generated_dir}/osftde_generated
     COMMAND urdf_tool export --model ${model} --out ${urdf_file}
-    COMMAND urdf_tool import ${urdf_file} --name ${model}_from_urdf --out ${header}
+    COMMAND urdf_tool import ${urdf_file} --name ${model}_from_urdf --out ${header}.new
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${header}.new ${header}
     DEPENDS urdf_tool
     COMMENT "URDF round trip of ${model} through urdf_tool (export, import to a model header)"
     VERBATIM)
@@ -155,10 +157,14 @@ set_tests_properties(urdf_tool.import_malformed_fails PROPERTIES WILL_FAIL TRUE 
 set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "malformed.urdf: malformed XML at line 5, column 3")
 add_subdirectory(emulator)
-add_subdirectory(hil)
+add_subdirectory(bus_file)
+if(OSFTDE_HIL_TESTS)
+  add_subdirectory(hil)
+endif()
 add_subdirectory(fuzz)
 # tests/target (the cross builds and their tests, label target) is added by the
 # top-level CMakeLists.txt, before this folder: see there why.
+
 
 # The CANopen protocol (hal/): codecs, CiA 402, PDOs, joint map, bus load, the
 # master's configuration checks, and the SocketCAN driver's error-frame
@@ -174,3 +180,10 @@ osftde_add_test_suite(canopen_tests LABEL unit
 osftde_add_test_suite(canopen_system_tests LABEL sim
   SOURCES canopen/test_master_emulator.cpp
   LIBS osftde::sim osftde::drive_emulator osftde::generated)
+
+# What the quick loop builds (./osftde.sh quick: ctest -L "unit|sim"): the
+# suites and the executables those tests run, not the main job's programs,
+# the firmware or the cross builds.
+add_custom_target(osftde_quick_tests)
+add_dependencies(osftde_quick_tests unit_tests sim_tests canopen_tests canopen_system_tests emulator_tests
+                 soak urdf_tool nominal_inertia_tool example_core_step example_control_loop)

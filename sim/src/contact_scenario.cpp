@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include <Eigen/QR>
+#include <nlohmann/json.hpp>
 
 #include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osftde.hpp"
@@ -415,62 +416,78 @@ void print_contact_table(std::FILE* out, const std::vector<ContactCaseResult>& r
                  (r.faulted || r.safe_stop) ? "  FAULT" : "");
 }
 
-bool write_contact_json(std::FILE* f, const std::vector<ContactCaseResult>& rows,
-                        const std::vector<FidelityResult>& fidelity, const ContactScenarioOptions& o,
-                        const FidelityOptions& fo) {
+nlohmann::ordered_json contact_json(const std::vector<ContactCaseResult>& rows,
+                                    const std::vector<FidelityResult>& fidelity, const ContactScenarioOptions& o,
+                                    const FidelityOptions& fo) {
+  using Json = nlohmann::ordered_json;
   auto num = [](double v) { return std::isfinite(v) ? v : -1.0; };
-  auto flag = [](bool b) { return b ? "true" : "false"; };
-  std::fprintf(f,
-               "\"press_and_slide\": {\"scenario\": {\"robot\": \"Franka Panda\", \"control_hz\": %.0f, "
-               "\"tool_point\": \"flange origin\", \"gap_m\": %.3f, \"table_stiffness\": %.1f, \"table_damping\": %.1f, "
-               "\"friction_coefficient\": %.3f, \"tangential_stiffness\": %.1f, \"sensor_noise_force_n\": %.3f, "
-               "\"sensor_cutoff_hz\": %.1f, \"desired_force_n\": %.2f, \"impedance\": {\"mass\": %.3f, \"damping\": %.3f, "
-               "\"stiffness\": %.1f}, \"switch_force_n\": %.2f, \"approach\": [%.2f, %.2f], \"slide_start_s\": %.2f, "
-               "\"circle_radius_m\": %.3f, \"circle_period_s\": %.2f, \"circle_ramp_s\": %.2f, \"scored_circles\": %d, "
-               "\"force_alarm_n\": %.1f},\n  \"rows\": [\n",
-               1.0 / o.panda.period, o.gap, o.table_stiffness, o.table_damping, o.friction_coefficient,
-               o.tangential_stiffness, o.sensor_noise_force, o.sensor_cutoff, o.desired_force, o.impedance_mass,
-               o.impedance_damping(), o.impedance_stiffness, o.switch_force, o.hold_time, o.hold_time + o.approach_time,
-               o.slide_start, o.circle_radius, o.circle_period, o.circle_ramp, o.scored_circles, o.force_alarm);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
-    std::fprintf(f,
-                 "    {\"controller\": \"%s\", \"model_error\": \"%s\", \"first_contact_s\": %.4f, "
-                 "\"impact_peak_n\": %.4f, \"settle_force_error_n\": %.4f, \"rms_force_error_n\": %.4f, "
-                 "\"max_force_error_n\": %.4f, \"rms_plane_error_m\": %.6e, \"max_plane_error_m\": %.6e, "
-                 "\"max_normal_force_n\": %.4f, \"lost_contact_steps\": %ld, \"saturated_steps\": %ld, "
-                 "\"switch_time_s\": %.4f, \"substeps\": %d, \"stated_apparent_mass_kg\": %.4f, "
-                 "\"min_apparent_mass_kg\": %.4f, \"force_alarm\": %s, \"faulted\": %s, \"safe_stop\": %s}%s\n",
-                 to_string(r.controller), to_string(r.model_error), r.first_contact_s, num(r.impact_peak_n),
-                 num(r.settle_force_error_n), num(r.rms_force_error_n), num(r.max_force_error_n),
-                 num(r.rms_plane_error_m), num(r.max_plane_error_m), num(r.max_normal_force_n), r.lost_contact_steps,
-                 r.saturated_steps, r.switch_time_s, r.substeps, r.stated_apparent_mass_kg, num(r.min_apparent_mass_kg),
-                 flag(r.force_alarm), flag(r.faulted), flag(r.safe_stop),
-                 i + 1 < rows.size() ? "," : "");
-  }
-  std::fprintf(f,
-               "  ]},\n\"impedance_fidelity\": {\"scenario\": {\"wall_stiffness\": %.1f, \"wall_damping\": %.1f, "
-               "\"preload_depth_m\": %.4f, \"window_s\": [%.2f, %.2f], \"amplitude_m\": [%.4f, %.4f, %.4f], "
-               "\"frequency_hz\": [%.2f, %.2f, %.2f], \"fit\": \"least squares of (19) along the normal, "
-               "z-ddot by central differences, true contact force\"},\n  \"target\": {\"inertia\": %.4f, "
-               "\"damping\": %.4f, \"stiffness\": %.2f},\n  \"rows\": [\n",
-               fo.wall_stiffness, fo.wall_damping, fo.preload_depth, fo.window_start(), fo.window_end(),
-               fo.amplitude[0], fo.amplitude[1], fo.amplitude[2], fo.frequency[0], fo.frequency[1], fo.frequency[2],
-               o.impedance_mass, o.impedance_damping(), o.impedance_stiffness);
-  for (std::size_t i = 0; i < fidelity.size(); ++i) {
-    const auto& r = fidelity[i];
-    std::fprintf(f,
-                 "    {\"controller\": \"%s\", \"model_error\": \"%s\", \"inertia\": %.5f, \"damping\": %.4f, "
-                 "\"stiffness\": %.3f, \"fit_rms_n\": %.5f, \"force_rms_n\": %.4f, \"mean_force_n\": %.4f, "
-                 "\"rms_position_error_m\": %.6e, "
-                 "\"faulted\": %s}%s\n",
-                 to_string(r.controller), to_string(r.model_error), num(r.inertia), num(r.damping), num(r.stiffness),
-                 num(r.fit_rms_n), num(r.force_rms_n), num(r.mean_force_n), num(r.rms_position_error_m),
-                 flag(r.faulted || r.safe_stop),
-                 i + 1 < fidelity.size() ? "," : "");
-  }
-  std::fprintf(f, "  ]}");
-  return std::ferror(f) == 0;
+  const Json impedance = {{"mass", o.impedance_mass}, {"damping", o.impedance_damping()}, {"stiffness", o.impedance_stiffness}};
+  const Json press_scenario = {{"robot", "Franka Panda"},
+                               {"control_hz", 1.0 / o.panda.period},
+                               {"tool_point", "flange origin"},
+                               {"gap_m", o.gap},
+                               {"table_stiffness", o.table_stiffness},
+                               {"table_damping", o.table_damping},
+                               {"friction_coefficient", o.friction_coefficient},
+                               {"tangential_stiffness", o.tangential_stiffness},
+                               {"sensor_noise_force_n", o.sensor_noise_force},
+                               {"sensor_cutoff_hz", o.sensor_cutoff},
+                               {"desired_force_n", o.desired_force},
+                               {"impedance", impedance},
+                               {"switch_force_n", o.switch_force},
+                               {"approach", {o.hold_time, o.hold_time + o.approach_time}},
+                               {"slide_start_s", o.slide_start},
+                               {"circle_radius_m", o.circle_radius},
+                               {"circle_period_s", o.circle_period},
+                               {"circle_ramp_s", o.circle_ramp},
+                               {"scored_circles", o.scored_circles},
+                               {"force_alarm_n", o.force_alarm}};
+  Json press_rows = Json::array();
+  for (const auto& r : rows)
+    press_rows.push_back({{"controller", to_string(r.controller)},
+                          {"model_error", to_string(r.model_error)},
+                          {"first_contact_s", r.first_contact_s},
+                          {"impact_peak_n", num(r.impact_peak_n)},
+                          {"settle_force_error_n", num(r.settle_force_error_n)},
+                          {"rms_force_error_n", num(r.rms_force_error_n)},
+                          {"max_force_error_n", num(r.max_force_error_n)},
+                          {"rms_plane_error_m", num(r.rms_plane_error_m)},
+                          {"max_plane_error_m", num(r.max_plane_error_m)},
+                          {"max_normal_force_n", num(r.max_normal_force_n)},
+                          {"lost_contact_steps", r.lost_contact_steps},
+                          {"saturated_steps", r.saturated_steps},
+                          {"switch_time_s", r.switch_time_s},
+                          {"substeps", r.substeps},
+                          {"stated_apparent_mass_kg", r.stated_apparent_mass_kg},
+                          {"min_apparent_mass_kg", num(r.min_apparent_mass_kg)},
+                          {"force_alarm", r.force_alarm},
+                          {"faulted", r.faulted},
+                          {"safe_stop", r.safe_stop}});
+  const Json fidelity_scenario = {
+      {"wall_stiffness", fo.wall_stiffness},
+      {"wall_damping", fo.wall_damping},
+      {"preload_depth_m", fo.preload_depth},
+      {"window_s", {fo.window_start(), fo.window_end()}},
+      {"amplitude_m", {fo.amplitude[0], fo.amplitude[1], fo.amplitude[2]}},
+      {"frequency_hz", {fo.frequency[0], fo.frequency[1], fo.frequency[2]}},
+      {"fit", "least squares of (19) along the normal, z-ddot by central differences, true contact force"}};
+  Json fidelity_rows = Json::array();
+  for (const auto& r : fidelity)
+    fidelity_rows.push_back({{"controller", to_string(r.controller)},
+                             {"model_error", to_string(r.model_error)},
+                             {"inertia", num(r.inertia)},
+                             {"damping", num(r.damping)},
+                             {"stiffness", num(r.stiffness)},
+                             {"fit_rms_n", num(r.fit_rms_n)},
+                             {"force_rms_n", num(r.force_rms_n)},
+                             {"mean_force_n", num(r.mean_force_n)},
+                             {"rms_position_error_m", num(r.rms_position_error_m)},
+                             {"faulted", r.faulted || r.safe_stop}});
+  return {{"press_and_slide", {{"scenario", press_scenario}, {"rows", std::move(press_rows)}}},
+          {"impedance_fidelity",
+           {{"scenario", fidelity_scenario},
+            {"target", {{"inertia", o.impedance_mass}, {"damping", o.impedance_damping()}, {"stiffness", o.impedance_stiffness}}},
+            {"rows", std::move(fidelity_rows)}}}};
 }
 
 bool write_contact_case_csv(const std::string& path, const ContactCaseResult& r) {

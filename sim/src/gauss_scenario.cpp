@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
+
+#include <nlohmann/json.hpp>
 
 #include "osftde/controllers/gauss.hpp"
 #include "osftde/controllers/osftde.hpp"
@@ -380,46 +383,63 @@ void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows) {
   }
 }
 
-bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
-                             const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) return false;
-  std::fprintf(f, "{\n  \"scenario\": {\"robot\": \"Franka Panda (Gaz et al. 2019 parameters)\", \"control_hz\": %.0f, "
-               "\"plant\": \"RK4, %d sub-steps per period\", \"figure_eight\": \"y-z plane through the tool at the rest "
-               "posture, z = z0 + %.3f sin(theta), y = y0 + %.3f sin(theta) cos(theta)\", \"cycles_s\": [8, 4], "
-               "\"score_from_s\": %.3f, \"scored_cycles\": %d, \"kp\": %.1f, \"kd\": %.1f, \"kp0\": %.1f, \"kd0\": %.1f, "
-               "\"model_error\": \"alternating_10pct: controller's link masses and inertias x(1 +/- %.2f), "
-               "alternating link by link\"},\n",
-               1.0 / o.period, o.substeps, o.height, o.width, o.settle_time + o.ramp_time, o.scored_cycles, o.kp, o.kd, o.kp0, o.kd0,
-               o.relative_error);
-  std::fprintf(f, "  \"osftde_nominal_inertia\": [");
+namespace {
+// A description with numbers in it (a string value of the JSON, as printf formats it).
+[[gnu::format(printf, 1, 2)]] std::string text(const char* fmt, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
+  return buf;
+}
+}  // namespace
+
+nlohmann::ordered_json gauss_table1_json(const std::vector<GaussTableRow>& rows, const GaussScenarioOptions& o,
+                                         const std::vector<GaussNominalInertia>& nominal) {
+  using Json = nlohmann::ordered_json;
+  const Json scenario = {
+      {"robot", "Franka Panda (Gaz et al. 2019 parameters)"},
+      {"control_hz", 1.0 / o.period},
+      {"plant", text("RK4, %d sub-steps per period", o.substeps)},
+      {"figure_eight", text("y-z plane through the tool at the rest posture, z = z0 + %.3f sin(theta), "
+                            "y = y0 + %.3f sin(theta) cos(theta)",
+                            o.height, o.width)},
+      {"cycles_s", {8, 4}},
+      {"score_from_s", o.settle_time + o.ramp_time},
+      {"scored_cycles", o.scored_cycles},
+      {"kp", o.kp},
+      {"kd", o.kd},
+      {"kp0", o.kp0},
+      {"kd0", o.kd0},
+      {"model_error", text("alternating_10pct: controller's link masses and inertias x(1 +/- %.2f), "
+                           "alternating link by link",
+                           o.relative_error)}};
+  Json nominal_json = Json::array();
   for (std::size_t i = 0; i < nominal.size(); ++i)
-    std::fprintf(f, "%s{\"model_error\": \"%s\", \"scale\": %.6g, \"worst_energy_norm\": %.6g, \"admissible\": %s}",
-                 i ? ", " : "", i == 0 ? "none" : "alternating_10pct", nominal[i].scale, nominal[i].worst_energy_norm,
-                 nominal[i].admissible ? "true" : "false");
-  std::fprintf(f, "],\n  \"paper_table1\": [");
-  bool first = true;
-  for (const auto& p : kPaperTable1) {
-    std::fprintf(f, "%s{\"controller\": \"%s\", \"rms_error_slow_m\": %.4f, \"rms_error_fast_m\": %.4f}",
-                 first ? "" : ", ", to_string(p.controller), p.slow, p.fast);
-    first = false;
-  }
-  std::fprintf(f, "],\n  \"rows\": [\n");
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
-    auto num = [](double v) { return std::isfinite(v) ? v : -1.0; };
-    std::fprintf(f,
-                 "    {\"controller\": \"%s\", \"model_error\": \"%s\", \"rms_error_slow_m\": %.6e, "
-                 "\"rms_error_fast_m\": %.6e, \"max_error_slow_m\": %.6e, \"max_error_fast_m\": %.6e, "
-                 "\"saturated_steps\": %ld, \"max_tde_energy_norm\": %.4f, \"faulted\": %s}%s\n",
-                 to_string(r.controller), to_string(r.model_error), num(r.slow.rms_error_m), num(r.fast.rms_error_m),
-                 num(r.slow.max_error_m), num(r.fast.max_error_m), r.slow.saturated_steps + r.fast.saturated_steps,
-                 std::max(r.slow.max_tde_energy_norm, r.fast.max_tde_energy_norm),
-                 (r.slow.faulted || r.fast.faulted || r.slow.safe_stop || r.fast.safe_stop) ? "true" : "false",
-                 i + 1 < rows.size() ? "," : "");
-  }
-  std::fprintf(f, "  ]\n}\n");
-  return std::fclose(f) == 0;
+    nominal_json.push_back({{"model_error", i == 0 ? "none" : "alternating_10pct"},
+                            {"scale", nominal[i].scale},
+                            {"worst_energy_norm", nominal[i].worst_energy_norm},
+                            {"admissible", nominal[i].admissible}});
+  Json paper = Json::array();
+  for (const auto& p : kPaperTable1)
+    paper.push_back({{"controller", to_string(p.controller)}, {"rms_error_slow_m", p.slow}, {"rms_error_fast_m", p.fast}});
+  Json ours = Json::array();
+  auto num = [](double v) { return std::isfinite(v) ? v : -1.0; };
+  for (const auto& r : rows)
+    ours.push_back({{"controller", to_string(r.controller)},
+                    {"model_error", to_string(r.model_error)},
+                    {"rms_error_slow_m", num(r.slow.rms_error_m)},
+                    {"rms_error_fast_m", num(r.fast.rms_error_m)},
+                    {"max_error_slow_m", num(r.slow.max_error_m)},
+                    {"max_error_fast_m", num(r.fast.max_error_m)},
+                    {"saturated_steps", r.slow.saturated_steps + r.fast.saturated_steps},
+                    {"max_tde_energy_norm", std::max(r.slow.max_tde_energy_norm, r.fast.max_tde_energy_norm)},
+                    {"faulted", r.slow.faulted || r.fast.faulted || r.slow.safe_stop || r.fast.safe_stop}});
+  return {{"scenario", scenario},
+          {"osftde_nominal_inertia", std::move(nominal_json)},
+          {"paper_table1", std::move(paper)},
+          {"rows", std::move(ours)}};
 }
 
 bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r) {

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
 
 #include "osftde/controllers/overactuated.hpp"
 #include "osftde/planar_chain.hpp"
@@ -201,56 +205,76 @@ void print_overactuated_study(std::FILE* f, const std::vector<OveractuatedCaseRe
 }
 
 namespace {
-void json_vec(std::FILE* f, const char* key, const ActuatorVec& v, int n) {
-  std::fprintf(f, "\"%s\": [", key);
-  for (int i = 0; i < n; ++i) std::fprintf(f, "%s%.9g", i ? ", " : "", v(i));
-  std::fprintf(f, "]");
+// A description with numbers in it (a string value of the JSON, as printf formats it).
+[[gnu::format(printf, 1, 2)]] std::string text(const char* fmt, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
+  return buf;
+}
+// The first n entries of a vector.
+nlohmann::ordered_json first(const ActuatorVec& v, int n) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (int i = 0; i < n; ++i) a.push_back(v(i));
+  return a;
 }
 }  // namespace
 
-bool write_overactuated_json(std::FILE* f, const std::vector<OveractuatedCaseResult>& cases,
-                             const OveractuatedOptions& o) {
-  if (!f) return false;
-  std::fprintf(f,
-               "{\"scenario\": {\"paper\": \"Peters et al. 2005, Sec. III-A2, eqs. 20-24\", \"arm\": \"2 uniform rods, "
-               "%.3f m, %.3f kg, gravity %.2f m/s^2 along -y in the plane\", \"control_hz\": %.0f, \"plant\": \"RK4, %d "
-               "sub-steps per period, tau = D u\", \"duration_s\": %.3f, \"trajectory\": \"q_d = q_start + a (1 - "
-               "cos(2 pi t / T)) / 2\", \"q_start_rad\": [%.6g, %.6g], \"amplitude_rad\": [%.6g, %.6g], "
-               "\"cycle_time_s\": [%.6g, %.6g], \"kp\": %.1f, \"kd\": %.1f, \"moment_arm_m\": %.4g, "
-               "\"biarticular_arm_m\": [%.4g, %.4g], \"pretension_rule\": \"c = %.3g x (-min u of pairs_identity)\", "
-               "\"biarticular_penalty\": %.4g, \"mismatch_tolerance\": %.3g},\n \"cases\": [",
-               o.link_length, o.link_mass, o.gravity, 1.0 / o.period, o.substeps, o.duration, o.q_start(0),
-               o.q_start(1), o.amplitude(0), o.amplitude(1), o.cycle_time(0), o.cycle_time(1), o.kp, o.kd,
-               o.moment_arm, o.biarticular_arm(0), o.biarticular_arm(1), o.pretension_margin, o.biarticular_penalty,
-               o.mismatch_tolerance);
-  for (std::size_t c = 0; c < cases.size(); ++c) {
-    const auto& r = cases[c];
+nlohmann::ordered_json overactuated_json(const std::vector<OveractuatedCaseResult>& cases, const OveractuatedOptions& o) {
+  using Json = nlohmann::ordered_json;
+  const Json scenario = {
+      {"paper", "Peters et al. 2005, Sec. III-A2, eqs. 20-24"},
+      {"arm", text("2 uniform rods, %.3f m, %.3f kg, gravity %.2f m/s^2 along -y in the plane", o.link_length,
+                   o.link_mass, o.gravity)},
+      {"control_hz", 1.0 / o.period},
+      {"plant", text("RK4, %d sub-steps per period, tau = D u", o.substeps)},
+      {"duration_s", o.duration},
+      {"trajectory", "q_d = q_start + a (1 - cos(2 pi t / T)) / 2"},
+      {"q_start_rad", {o.q_start(0), o.q_start(1)}},
+      {"amplitude_rad", {o.amplitude(0), o.amplitude(1)}},
+      {"cycle_time_s", {o.cycle_time(0), o.cycle_time(1)}},
+      {"kp", o.kp},
+      {"kd", o.kd},
+      {"moment_arm_m", o.moment_arm},
+      {"biarticular_arm_m", {o.biarticular_arm(0), o.biarticular_arm(1)}},
+      {"pretension_rule", text("c = %.3g x (-min u of pairs_identity)", o.pretension_margin)},
+      {"biarticular_penalty", o.biarticular_penalty},
+      {"mismatch_tolerance", o.mismatch_tolerance}};
+  Json out_cases = Json::array();
+  for (const auto& r : cases) {
     const int p = r.actuators;
-    std::fprintf(f, "%s\n  {\"case\": \"%s\", \"actuators\": %d, \"actuation\": [", c ? "," : "", r.name.c_str(), p);
+    Json actuation = Json::array();
     for (int row = 0; row < 2; ++row) {
-      std::fprintf(f, "%s[", row ? ", " : "");
-      for (int i = 0; i < p; ++i) std::fprintf(f, "%s%.6g", i ? ", " : "", r.actuation(row, i));
-      std::fprintf(f, "]");
+      Json line = Json::array();
+      for (int i = 0; i < p; ++i) line.push_back(r.actuation(row, i));
+      actuation.push_back(std::move(line));
     }
-    std::fprintf(f, "], ");
-    json_vec(f, "metric", r.metric, p);
-    std::fprintf(f, ", ");
-    json_vec(f, "pretension_n", r.pretension, p);
-    std::fprintf(f, ", ");
-    json_vec(f, "actuator_limit_n", r.limit, p);
-    std::fprintf(f,
-                 ", \"steps\": %ld, \"rms_error_rad\": %.6e, \"max_error_rad\": %.6e, \"effort_n2s\": %.6e, "
-                 "\"min_u_n\": %.6g, \"max_u_n\": %.6g, \"negative_steps\": %ld, \"clamped_steps\": %ld, "
-                 "\"faulted\": %s, \"fault\": \"%s\", \"mismatch_steps\": %ld, \"max_mismatch\": %.3e, "
-                 "\"biarticular_effort_n2s\": %.6e, \"biarticular_effort_share\": %.6g, \"biarticular_torque_share\": %.6g, ",
-                 r.steps, r.rms_error_rad, r.max_error_rad, r.effort, r.min_u, r.max_u, r.negative_steps,
-                 r.clamped_steps, r.faulted ? "true" : "false", r.fault.c_str(), r.mismatch_steps, r.max_mismatch,
-                 r.biarticular_effort, r.biarticular_effort_share, r.biarticular_torque_share);
-    json_vec(f, "peak_u_n", r.peak_u, p);
-    std::fprintf(f, "}");
+    out_cases.push_back({{"case", r.name},
+                         {"actuators", p},
+                         {"actuation", std::move(actuation)},
+                         {"metric", first(r.metric, p)},
+                         {"pretension_n", first(r.pretension, p)},
+                         {"actuator_limit_n", first(r.limit, p)},
+                         {"steps", r.steps},
+                         {"rms_error_rad", r.rms_error_rad},
+                         {"max_error_rad", r.max_error_rad},
+                         {"effort_n2s", r.effort},
+                         {"min_u_n", r.min_u},
+                         {"max_u_n", r.max_u},
+                         {"negative_steps", r.negative_steps},
+                         {"clamped_steps", r.clamped_steps},
+                         {"faulted", r.faulted},
+                         {"fault", r.fault},
+                         {"mismatch_steps", r.mismatch_steps},
+                         {"max_mismatch", r.max_mismatch},
+                         {"biarticular_effort_n2s", r.biarticular_effort},
+                         {"biarticular_effort_share", r.biarticular_effort_share},
+                         {"biarticular_torque_share", r.biarticular_torque_share},
+                         {"peak_u_n", first(r.peak_u, p)}});
   }
-  std::fprintf(f, "]}");
-  return std::ferror(f) == 0;
+  return {{"scenario", scenario}, {"cases", std::move(out_cases)}};
 }
 
 bool write_overactuated_csv(const std::string& path, const OveractuatedCaseResult& r) {

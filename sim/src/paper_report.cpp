@@ -2,7 +2,8 @@
 #include "osftde/sim/csv.hpp"
 
 #include <cmath>
-#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 namespace osftde::sim {
 
@@ -10,17 +11,6 @@ const NominalInertia& nominal_for(PaperModelError e, const PaperNominalInertias&
   return (e == PaperModelError::inertia_5pct || e == PaperModelError::params_5pct) ? n.alternating_model
                                                                                    : n.exact_model;
 }
-
-namespace {
-
-// JSON has no infinity or NaN: a diverged run is written as null.
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-}  // namespace
 
 std::vector<PaperCaseResult> run_paper_table1(const PaperScenarioOptions& o, const PaperNominalInertias& nominal,
                                               bool keep_rows) {
@@ -73,18 +63,16 @@ void print_loop_timing(std::FILE* f, const std::vector<PaperCaseResult>& rows, b
   }
 }
 
-bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows) {
-  std::ofstream f(path);
-  f << "{\"rows\": [\n";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
-    f << "  {\"controller\": \"" << to_string(r.controller) << "\", \"model_error\": \"" << to_string(r.model_error)
-      << "\", \"max_ee_deviation_m\": " << json_number(r.max_ee_deviation_m)
-      << ", \"max_orientation_error_deg\": " << json_number(r.max_orientation_error_deg)
-      << ", \"faulted\": " << (r.faulted ? "true" : "false") << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
-  }
-  f << "]}\n";
-  return static_cast<bool>(f);
+// JSON has no infinity or NaN: nlohmann writes a diverged run's numbers as null.
+nlohmann::ordered_json paper_table1_json(const std::vector<PaperCaseResult>& rows) {
+  nlohmann::ordered_json out_rows = nlohmann::ordered_json::array();
+  for (const auto& r : rows)
+    out_rows.push_back({{"controller", to_string(r.controller)},
+                        {"model_error", to_string(r.model_error)},
+                        {"max_ee_deviation_m", r.max_ee_deviation_m},
+                        {"max_orientation_error_deg", r.max_orientation_error_deg},
+                        {"faulted", r.faulted}});
+  return {{"rows", std::move(out_rows)}};
 }
 
 bool write_case_csv(const std::string& path, const PaperCaseResult& r) {
@@ -130,29 +118,25 @@ void print_amplitude_sweep(std::FILE* f, const std::vector<SweepPoint>& sweep, P
   }
 }
 
-bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e) {
-  std::ofstream f(path);
-  f << "{\"model_error\": \"" << to_string(e) << "\", \"points\": [\n";
-  for (std::size_t i = 0; i < sweep.size(); ++i) {
-    const auto& p = sweep[i];
-    f << "  {\"swing_amplitude_deg\": " << json_number(p.amplitude_deg)
-      << ", \"osf_max_ee_deviation_m\": " << json_number(p.osf.max_ee_deviation_m)
-      << ", \"osf_max_orientation_error_deg\": " << json_number(p.osf.max_orientation_error_deg)
-      << ", \"osftde_max_ee_deviation_m\": " << json_number(p.osftde.max_ee_deviation_m)
-      << ", \"osftde_max_orientation_error_deg\": " << json_number(p.osftde.max_orientation_error_deg)
-      << ", \"max_tde_energy_norm\": " << json_number(p.osftde.max_tde_energy_norm)
-      << ", \"max_tde_norm2\": " << json_number(p.osftde.max_tde_norm2);
-    if (p.scheduled)
-      f << ", \"osftde_scheduled_max_ee_deviation_m\": " << json_number(p.osftde_scheduled.max_ee_deviation_m)
-        << ", \"osftde_scheduled_max_orientation_error_deg\": "
-        << json_number(p.osftde_scheduled.max_orientation_error_deg)
-        << ", \"osftde_scheduled_max_tde_energy_norm\": " << json_number(p.osftde_scheduled.max_tde_energy_norm)
-        << ", \"osftde_scheduled_faulted\": " << (p.osftde_scheduled.faulted ? "true" : "false");
-    f << "}"
-      << (i + 1 < sweep.size() ? "," : "") << "\n";
+nlohmann::ordered_json amplitude_sweep_json(const std::vector<SweepPoint>& sweep, PaperModelError e) {
+  nlohmann::ordered_json points = nlohmann::ordered_json::array();
+  for (const auto& p : sweep) {
+    nlohmann::ordered_json q = {{"swing_amplitude_deg", p.amplitude_deg},
+                                {"osf_max_ee_deviation_m", p.osf.max_ee_deviation_m},
+                                {"osf_max_orientation_error_deg", p.osf.max_orientation_error_deg},
+                                {"osftde_max_ee_deviation_m", p.osftde.max_ee_deviation_m},
+                                {"osftde_max_orientation_error_deg", p.osftde.max_orientation_error_deg},
+                                {"max_tde_energy_norm", p.osftde.max_tde_energy_norm},
+                                {"max_tde_norm2", p.osftde.max_tde_norm2}};
+    if (p.scheduled) {
+      q["osftde_scheduled_max_ee_deviation_m"] = p.osftde_scheduled.max_ee_deviation_m;
+      q["osftde_scheduled_max_orientation_error_deg"] = p.osftde_scheduled.max_orientation_error_deg;
+      q["osftde_scheduled_max_tde_energy_norm"] = p.osftde_scheduled.max_tde_energy_norm;
+      q["osftde_scheduled_faulted"] = p.osftde_scheduled.faulted;
+    }
+    points.push_back(std::move(q));
   }
-  f << "]}\n";
-  return static_cast<bool>(f);
+  return {{"model_error", to_string(e)}, {"points", std::move(points)}};
 }
 
 }  // namespace osftde::sim

@@ -37,7 +37,8 @@ target_link_libraries(bench_cycle_deps INTERFACE osftde::core osftde::generated)
 target_include_directories(bench_cycle_deps INTERFACE $<TARGET_PROPERTY:osftde_sim,INTERFACE_INCLUDE_DIRECTORIES>)
 
 add_executable(bench_cycle main.cpp harness.cpp)
-target_link_libraries(bench_cycle PRIVATE bench_cycle_deps)
+# + the command line and the JSON report (targets/common: CLI11, nlohmann-json).
+target_link_libraries(bench_cycle PRIVATE bench_cycle_deps osftde_target_common)
 target_include_directories(bench_cycle PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(bench_cycle bench_source_revision)
 target_compile_options(bench_cycle PRIVATE ${OSFTDE_WARNINGS} ${bench_extra_options})

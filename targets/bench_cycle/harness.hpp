@@ -25,7 +25,8 @@ struct Options {
   std::vector<std::pair<Kind, std::string>> peers;
 };
 
-// Returns 0 on success, 1 on a usage error, 2 after --help.
+// The command line (CLI11): -1 to go on, else the exit code (0 after --help,
+// 2 on a usage error).
 int parse_options(int argc, char** argv, Options& options);
 
 // timed: the double rows and the peers; counted: the counting-scalar twins

@@ -21,7 +21,7 @@ void add_robot(bench::CaseList& timed, bench::CaseList& counted) {
 
 int main(int argc, char** argv) {
   bench::Options options;
-  if (const int rc = bench::parse_options(argc, argv, options)) return rc == 2 ? 0 : rc;
+  if (const int rc = bench::parse_options(argc, argv, options); rc >= 0) return rc;
   bench::CaseList timed, counted;
   add_robot<bench::PlanarChainRobot<2>>(timed, counted);
   add_robot<bench::PlanarChainRobot<3>>(timed, counted);

@@ -53,7 +53,8 @@ foreach(variant paper_arm panda)
   add_custom_command(
     OUTPUT ${header}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/osftde_generated
-    COMMAND ${tool} --model ${variant} ${args} --name ${variant} --out ${header}
+    COMMAND ${tool} --model ${variant} ${args} --name ${variant} --out ${header}.new
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${header}.new ${header}
     DEPENDS ${tool_depends}
     COMMENT "Choosing the nominal inertia A_bar for ${variant} (host tool)"
     VERBATIM)

@@ -23,10 +23,12 @@
 // Thin: parse, wire, loop.
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <string>
+#include <vector>
 
+#include "cli.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/planar_chain.hpp"
@@ -42,18 +44,20 @@ using namespace osftde;
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
+// The command line, declared in one place (declare_options); check_options
+// applies the rules between options and parses the fault specs.
 struct Options {
-  char ifaces[sim::DriveEmulator::kMaxBuses][16] = {};
-  int iface_count = 0;
+  std::string iface_list;            // --iface a[,b]
+  std::vector<std::string> ifaces;   // split
+  std::string robot_name;
   sim::Robot robot = sim::Robot::paper_3dof;
-  bool robot_given = false;
   int drives = 0;  // rotors
   int rpdo_delay = 0;
   int node_base = 1;
   int split = -1;
   double period = 1e-3;
-  double initial_deg[sim::kMaxRobotJoints] = {};
-  int initial_count = 0;
+  std::vector<double> initial_deg;
+  std::vector<std::string> fault_specs;
   sim::FaultSpec faults[sim::DriveEmulator::kMaxScheduledFaults];
   bool fault_has_seed[sim::DriveEmulator::kMaxScheduledFaults] = {};
   int fault_count = 0;
@@ -62,113 +66,71 @@ struct Options {
   bool quiet = false;
 };
 
-void usage() {
-  std::fprintf(stderr,
-               "usage: drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N] [--node-base 1] [--split N]\n"
-               "                      [--period 0.001] [--initial q0,q1,...deg] [--fault JOINT:KIND[=VALUE][@START[-END]] ...]\n"
-               "                      [--seed N] [--max-syncs N] [--rpdo-delay 0|1] [--quiet]\n"
-               "  fault kinds: fault[=code] silence bus-off drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob\n"
-               "               mode-refused (0x6060 answered, not taken: the master refuses it after NMT start)\n");
+void declare_options(CLI::App& app, Options& o) {
+  app.add_option("--iface", o.iface_list, "SocketCAN interface(s), comma-separated: one bus or two")->required();
+  app.add_option("--robot", o.robot_name, "the drives' robot (rotors: --drives independent rotors)")
+      ->required()
+      ->check(CLI::IsMember({"paper_3dof", "panda", "rotors"}));
+  app.add_option("--drives", o.drives, "number of rotors (with --robot rotors, and only with it)")
+      ->check(CLI::Range(1, sim::kMaxRobotJoints))
+      ->default_str("");
+  app.add_option("--node-base", o.node_base, "node id of joint 1 (joint i on node-base + i - 1)")
+      ->check(CLI::Range(1, 127));
+  app.add_option("--split", o.split,
+                 "first joint (0-based) on the second interface (auto: half the joints, rounded up, on the first)")
+      ->default_str("auto");
+  app.add_option("--period", o.period, "SYNC period the plant advances per SYNC [s]")->check(cli::Positive);
+  app.add_option("--initial", o.initial_deg,
+                 "initial posture, one angle per joint [deg], comma-separated (auto: the scenario's; paper arm "
+                 "30,60,30, Panda the figure eight's rest posture)")
+      ->delimiter(',')
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->default_str("auto");
+  app.add_option("--fault", o.fault_specs,
+                 "JOINT:KIND[=VALUE][@START[-END]], repeatable; kinds: fault[=code] silence bus-off "
+                 "drop=FRACTION[,SEED] delay=CYCLES bad-dlc unknown-cob mode-refused")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->allow_extra_args(false)
+      ->default_str("");
+  app.add_option("--seed", o.seed, "seed of the drop faults that name none (fault k: seed + k - 1)");
+  app.add_option("--max-syncs", o.max_syncs, "end after this many SYNC cycles (0: at SIGINT / SIGTERM)");
+  app.add_option("--rpdo-delay", o.rpdo_delay, "1: a target torque acts from the next SYNC on, as a real drive's")
+      ->check(CLI::IsMember({0, 1}));
+  app.add_flag("--quiet", o.quiet, "no start-up report (the counters at the end still go to stderr)");
+  app.footer("mode-refused: 0x6060 answered, not taken (the master refuses it after NMT start). SIGINT / SIGTERM or "
+             "--max-syncs end the run; the counters go to stderr.");
 }
 
-// Splits "a,b,c" into at most `max` numbers; false on anything else.
-int parse_list(const char* s, double* out, int max) {
-  int n = 0;
-  while (*s != '\0') {
-    char* end = nullptr;
-    const double v = std::strtod(s, &end);
-    if (end == s || n == max) return -1;
-    out[n++] = v;
-    s = end;
-    if (*s == ',') ++s;
-    else if (*s != '\0') return -1;
+void check_options(Options& o) {
+  o.ifaces.clear();
+  std::string rest = o.iface_list;
+  for (std::size_t comma; ; rest.erase(0, comma + 1)) {
+    comma = rest.find(',');
+    const std::string name = rest.substr(0, comma);
+    if (name.empty() || name.size() >= 16) cli::usage_error("--iface", "bad interface name '" + name + "'");
+    o.ifaces.push_back(name);
+    if (comma == std::string::npos) break;
   }
-  return n;
-}
-
-bool parse(int argc, char** argv, Options& o) {
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    const char* v = nullptr;
-    if (std::strcmp(a, "--quiet") == 0) {
-      o.quiet = true;
-      continue;
-    }
-    if (std::strcmp(a, "--help") == 0 || std::strcmp(a, "-h") == 0) return false;
-    v = value();
-    if (v == nullptr) {
-      std::fprintf(stderr, "drive_emulator: %s needs a value\n", a);
-      return false;
-    }
-    char* end = const_cast<char*>(v) + std::strlen(v);  // string options; numbers set it
-    if (std::strcmp(a, "--iface") == 0) {
-      o.iface_count = 0;
-      const char* p = v;
-      while (*p != '\0') {
-        const char* comma = std::strchr(p, ',');
-        const std::size_t len = comma != nullptr ? static_cast<std::size_t>(comma - p) : std::strlen(p);
-        if (len == 0 || len >= sizeof o.ifaces[0] || o.iface_count == sim::DriveEmulator::kMaxBuses) {
-          std::fprintf(stderr, "drive_emulator: bad --iface %s\n", v);
-          return false;
-        }
-        std::memcpy(o.ifaces[o.iface_count], p, len);
-        o.ifaces[o.iface_count++][len] = '\0';
-        p += len + (comma != nullptr ? 1 : 0);
-      }
-    } else if (std::strcmp(a, "--robot") == 0) {
-      if (!sim::parse_robot(v, o.robot)) {
-        std::fprintf(stderr, "drive_emulator: unknown robot %s (paper_3dof, panda, rotors)\n", v);
-        return false;
-      }
-      o.robot_given = true;
-    } else if (std::strcmp(a, "--rpdo-delay") == 0) {
-      o.rpdo_delay = static_cast<int>(std::strtol(v, &end, 10));
-      if (o.rpdo_delay != 0 && o.rpdo_delay != 1) end = nullptr;
-    } else if (std::strcmp(a, "--drives") == 0) {
-      o.drives = static_cast<int>(std::strtol(v, &end, 10));
-    } else if (std::strcmp(a, "--node-base") == 0) {
-      o.node_base = static_cast<int>(std::strtol(v, &end, 10));
-    } else if (std::strcmp(a, "--split") == 0) {
-      o.split = static_cast<int>(std::strtol(v, &end, 10));
-    } else if (std::strcmp(a, "--period") == 0) {
-      o.period = std::strtod(v, &end);
-    } else if (std::strcmp(a, "--initial") == 0) {
-      o.initial_count = parse_list(v, o.initial_deg, sim::kMaxRobotJoints);
-      if (o.initial_count < 0) end = nullptr;
-    } else if (std::strcmp(a, "--fault") == 0) {
-      if (o.fault_count == sim::DriveEmulator::kMaxScheduledFaults || !sim::parse_fault_spec(v, o.faults[o.fault_count])) {
-        std::fprintf(stderr, "drive_emulator: bad --fault %s\n", v);
-        return false;
-      }
-      o.fault_has_seed[o.fault_count] = std::strchr(v, ',') != nullptr;
-      ++o.fault_count;
-    } else if (std::strcmp(a, "--seed") == 0) {
-      o.seed = static_cast<std::uint32_t>(std::strtoul(v, &end, 10));
-    } else if (std::strcmp(a, "--max-syncs") == 0) {
-      o.max_syncs = std::strtoull(v, &end, 10);
-    } else {
-      std::fprintf(stderr, "drive_emulator: unknown option %s\n", a);
-      return false;
-    }
-    if (end == nullptr || *end != '\0') {
-      std::fprintf(stderr, "drive_emulator: bad value for %s: %s\n", a, v);
-      return false;
-    }
+  if (o.ifaces.size() > 2) cli::usage_error("--iface", "one interface or two");
+  sim::parse_robot(o.robot_name.c_str(), o.robot);
+  if ((o.robot == sim::Robot::rotors) != (o.drives != 0))
+    cli::usage_error("--drives", "1.." + std::to_string(sim::kMaxRobotJoints) + " goes with --robot rotors (only)");
+  const int dof = sim::robot_dof(o.robot, o.drives);
+  if (o.ifaces.size() == 1 && o.split >= 0) cli::usage_error("--split", "needs two interfaces");
+  const int split = o.split >= 0 ? o.split : (dof + 1) / 2;  // two interfaces
+  if (o.ifaces.size() == 2 && dof < 2) cli::usage_error("--iface", "two interfaces need two joints or more");
+  if (o.ifaces.size() == 2 && (split < 1 || split >= dof))
+    cli::usage_error("--split", "with two interfaces in 1.." + std::to_string(dof - 1));
+  if (!o.initial_deg.empty() && static_cast<int>(o.initial_deg.size()) != dof)
+    cli::usage_error("--initial", "needs " + std::to_string(dof) + " angles");
+  if (o.fault_specs.size() > static_cast<std::size_t>(sim::DriveEmulator::kMaxScheduledFaults))
+    cli::usage_error("--fault", "at most " + std::to_string(sim::DriveEmulator::kMaxScheduledFaults) + " faults");
+  o.fault_count = 0;
+  for (const std::string& spec : o.fault_specs) {
+    if (!sim::parse_fault_spec(spec.c_str(), o.faults[o.fault_count]))
+      cli::usage_error("--fault", "bad spec '" + spec + "'");
+    o.fault_has_seed[o.fault_count++] = spec.find(',') != std::string::npos;
   }
-  if (o.iface_count == 0 || !o.robot_given) {
-    std::fprintf(stderr, "drive_emulator: --iface and --robot are required\n");
-    return false;
-  }
-  if (!(o.period > 0.0)) {
-    std::fprintf(stderr, "drive_emulator: --period must be positive\n");
-    return false;
-  }
-  if ((o.robot == sim::Robot::rotors) != (o.drives != 0) || sim::robot_dof(o.robot, o.drives) == 0) {
-    std::fprintf(stderr, "drive_emulator: --drives 1..%d goes with --robot rotors (only)\n", sim::kMaxRobotJoints);
-    return false;
-  }
-  return true;
 }
 
 // The one place that knows the interfaces are SocketCAN.
@@ -209,29 +171,21 @@ void print_summary(const sim::DriveEmulator& e) {
 
 int run(sim::EmulatedPlant& adapter, const Options& o) {
   const int dof = adapter.dof();
-  int split = o.split;
-  if (o.iface_count == 2 && split < 0) split = (dof + 1) / 2;
-  if (o.iface_count == 1 && split >= 0) {
-    std::fprintf(stderr, "drive_emulator: --split needs two interfaces\n");
-    return 2;
-  }
-  if (o.iface_count > 2 || (o.iface_count == 2 && (split < 1 || split >= dof))) {
-    std::fprintf(stderr, "drive_emulator: with two interfaces --split must be in 1..%d\n", dof - 1);
-    return 2;
-  }
-  const sim::RobotJointMap map = sim::robot_joint_map(o.robot, o.node_base, o.iface_count == 2 ? split : -1, o.drives);
+  const int iface_count = static_cast<int>(o.ifaces.size());
+  const int split = iface_count == 2 ? (o.split >= 0 ? o.split : (dof + 1) / 2) : -1;  // check_options
+  const sim::RobotJointMap map = sim::robot_joint_map(o.robot, o.node_base, split, o.drives);
 
   static hal::SocketCanIface sockets[sim::DriveEmulator::kMaxBuses];
   hal::CanIface* buses[sim::DriveEmulator::kMaxBuses] = {};
-  for (int b = 0; b < o.iface_count; ++b) {
-    buses[b] = open_bus(o.ifaces[b], sockets[b]);
+  for (int b = 0; b < iface_count; ++b) {
+    buses[b] = open_bus(o.ifaces[static_cast<std::size_t>(b)].c_str(), sockets[b]);
     if (buses[b] == nullptr) return 1;
   }
   sim::DriveEmulatorOptions eo;
   eo.period = o.period;
   eo.rpdo_delay = o.rpdo_delay;
   static sim::DriveEmulator emulator;
-  if (!emulator.setup(adapter, map.channel.data(), map.joints, buses, o.iface_count, eo)) {
+  if (!emulator.setup(adapter, map.channel.data(), map.joints, buses, iface_count, eo)) {
     std::fprintf(stderr, "drive_emulator: %s\n", emulator.error());
     return 2;
   }
@@ -249,7 +203,7 @@ int run(sim::EmulatedPlant& adapter, const Options& o) {
     for (int i = 0; i < dof; ++i) {
       const auto& c = map.channel[static_cast<std::size_t>(i)];
       std::fprintf(stderr, "  joint %d: %s node %d, gear %.0f, %u counts/turn, rated %.3f N m, max %u per mille (%.2f N m)\n",
-                   i + 1, o.ifaces[c.bus], c.node, c.gear_ratio, c.counts_per_turn, c.rated_torque,
+                   i + 1, o.ifaces[c.bus].c_str(), c.node, c.gear_ratio, c.counts_per_turn, c.rated_torque,
                    c.max_torque_per_mille, c.torque_limit());
     }
   }
@@ -275,15 +229,14 @@ int run(sim::EmulatedPlant& adapter, const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  if (!parse(argc, argv, o)) {
-    usage();
-    return 2;
-  }
+  CLI::App app{"drive_emulator: the CiA 402 drives of a robot on SocketCAN, moving its plant in lock-step with the "
+               "firmware's SYNC (the other side of the HIL bus)",
+               "drive_emulator"};
+  cli::conventions(app);
+  declare_options(app, o);
+  if (const int rc = cli::parse(app, argc, argv, [&] { check_options(o); }); rc >= 0) return rc;
   const int dof = sim::robot_dof(o.robot, o.drives);
-  if (o.initial_count != 0 && o.initial_count != dof) {
-    std::fprintf(stderr, "drive_emulator: --initial needs %d angles\n", dof);
-    return 2;
-  }
+  const int initial_count = static_cast<int>(o.initial_deg.size());
   if (o.robot == sim::Robot::paper_3dof) {
     static sim::PlanarPlant<double, 3>::Config c;
     c.model = paper_3dof_arm<double>();
@@ -291,7 +244,7 @@ int main(int argc, char** argv) {
     c.substeps = 10;
     static sim::PlanarPlant<double, 3> plant(c);
     Vec<double, 3> q0 = sim::PaperScenarioOptions{}.initial_posture;
-    for (int i = 0; i < o.initial_count; ++i) q0(i) = o.initial_deg[i] * kPi / 180.0;
+    for (int i = 0; i < initial_count; ++i) q0(i) = o.initial_deg[static_cast<std::size_t>(i)] * kPi / 180.0;
     plant.reset(q0);
     static sim::PlantAdapter<sim::PlanarPlant<double, 3>> adapter(plant);
     return run(adapter, o);
@@ -306,7 +259,7 @@ int main(int argc, char** argv) {
   c.substeps = 10;
   static sim::SpatialPlant<double, 7> plant(c);
   Vec<double, 7> q0 = sim::GaussScenarioOptions{}.rest_posture;
-  for (int i = 0; i < o.initial_count; ++i) q0(i) = o.initial_deg[i] * kPi / 180.0;
+  for (int i = 0; i < initial_count; ++i) q0(i) = o.initial_deg[static_cast<std::size_t>(i)] * kPi / 180.0;
   plant.reset(q0);
   static sim::PlantAdapter<sim::SpatialPlant<double, 7>> adapter(plant);
   return run(adapter, o);

@@ -19,7 +19,10 @@
 // means something.
 #include "timing.hpp"
 
+#include <cstdio>
 #include <ctime>
+
+#include <nlohmann/json.hpp>
 
 #include "osftde/hal/latency_histogram.hpp"
 #include "osftde/hal/linux/posix_clock.hpp"
@@ -36,16 +39,18 @@ hal::TimeNs thread_cpu() {
 
 using Histogram = hal::LatencyHistogram<20000>;  // 1 us bins up to 20 ms (a TCG guest's cycles are ms)
 
-void json_stats(std::FILE* f, const char* name, const Histogram& h, bool last = false) {
-  std::fprintf(f, "    \"%s_us\": {\"median\": %.1f, \"p99\": %.1f, \"max\": %.1f, \"mean\": %.2f}%s\n", name,
-               static_cast<double>(h.quantile(0.5)) / 1e3, static_cast<double>(h.quantile(0.99)) / 1e3,
-               static_cast<double>(h.max()) / 1e3, h.mean() / 1e3, last ? "" : ",");
+// A histogram's summary in us.
+nlohmann::ordered_json json_stats(const Histogram& h) {
+  return {{"median", static_cast<double>(h.quantile(0.5)) / 1e3},
+          {"p99", static_cast<double>(h.quantile(0.99)) / 1e3},
+          {"max", static_cast<double>(h.max()) / 1e3},
+          {"mean", h.mean() / 1e3}};
 }
 
 }  // namespace
 
 int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& config, const TimingOptions& o,
-               std::FILE* json) {
+               nlohmann::ordered_json* json) {
   hal::PosixClock clock;
   const hal::TimeNs period = static_cast<hal::TimeNs>(o.period * 1e9);
   const hal::TimeNs deadline_after = static_cast<hal::TimeNs>(o.collect_fraction * static_cast<double>(period));
@@ -149,19 +154,20 @@ int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterCo
               static_cast<unsigned long long>(overruns), static_cast<unsigned long long>(skipped),
               static_cast<unsigned long long>(timeouts));
   if (json != nullptr) {
-    std::fprintf(json, "  {\n    \"drives\": %d, \"buses\": %d, \"rate_hz\": %.1f, \"cycles\": %d, \"environment\": \"%s\",\n",
-                 config.drives, config.buses, 1.0 / o.period, measured, o.environment);
-    if (o.step != nullptr) std::fprintf(json, "    \"control_step\": \"%s\",\n", o.step->name);
-    std::fprintf(json, "    \"bus_load_worst\": %.4f, \"bus_load_ceiling_hz\": %.1f, \"overruns\": %llu, "
-                 "\"periods_skipped\": %llu, \"incomplete_collects\": %llu,\n",
-                 worst_utilisation, ceiling_hz, static_cast<unsigned long long>(overruns),
-                 static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(timeouts));
-    json_stats(json, "wake", wake);
-    json_stats(json, "tpdos_in", in);
-    if (o.step != nullptr) json_stats(json, "control_step", step);
-    json_stats(json, "cycle", cycle);
-    json_stats(json, "driver_cpu", cpu, true);
-    std::fprintf(json, "  }\n");
+    nlohmann::ordered_json& j = *json;
+    j = {{"drives", config.drives}, {"buses", config.buses}, {"rate_hz", 1.0 / o.period},
+         {"cycles", measured},      {"environment", o.environment}};
+    if (o.step != nullptr) j["control_step"] = o.step->name;
+    j["bus_load_worst"] = worst_utilisation;
+    j["bus_load_ceiling_hz"] = ceiling_hz;
+    j["overruns"] = overruns;
+    j["periods_skipped"] = skipped;
+    j["incomplete_collects"] = timeouts;
+    j["wake_us"] = json_stats(wake);
+    j["tpdos_in_us"] = json_stats(in);
+    if (o.step != nullptr) j["control_step_us"] = json_stats(step);
+    j["cycle_us"] = json_stats(cycle);
+    j["driver_cpu_us"] = json_stats(cpu);
   }
   return 0;
 }

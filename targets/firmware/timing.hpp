@@ -3,7 +3,7 @@
 // See timing.cpp.
 #pragma once
 
-#include <cstdio>
+#include <nlohmann/json_fwd.hpp>
 
 #include "osftde/hal/canopen/master.hpp"
 
@@ -30,10 +30,11 @@ struct TimingOptions {
 };
 
 // Brings the drives up, enables them, runs `cycles` measured cycles with zero
-// torque (and o.step, if given, inside each), quick-stops and disables them. Prints a summary and writes one JSON
-// object to `json` (nullptr: none). Returns 0, or 1 if bring-up or enabling
-// failed.
+// torque (and o.step, if given, inside each), quick-stops and disables them.
+// Prints a summary and sets `json` (nullptr: none) to one object, the row of
+// the timing table (drives, buses, rate_hz, ..., wake_us, ..., driver_cpu_us).
+// Returns 0, or 1 if bring-up or enabling failed (json untouched).
 int run_timing(hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& config,
-               const TimingOptions& o, std::FILE* json);
+               const TimingOptions& o, nlohmann::ordered_json* json);
 
 }  // namespace osftde::firmware

@@ -20,11 +20,11 @@
 // OSFTDE rows, to compare with the textbook diagonal choice.
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <string>
 
+#include "cli.hpp"
+#include "json_file.hpp"
 #include "osftde/hal/linux/realtime.hpp"
 #include "osftde/sim/contact_scenario.hpp"
 #include "osftde/sim/gauss_nominal_inertia.hpp"
@@ -78,7 +78,7 @@ bool run_osftde_paper(const std::string& out_dir, osftde::sim::PaperScenarioOpti
   const auto rows = run_paper_table1(o, nominal, /*keep_rows=*/true);
   print_paper_table1(stdout, rows);
   print_loop_timing(stdout, rows, o.realtime);
-  ok = write_paper_table1_json((fs::path(out_dir) / "paper_table1.json").string(), rows);
+  ok = cli::write_json_file((fs::path(out_dir) / "paper_table1.json").string(), paper_table1_json(rows));
   for (const auto& r : rows) {
     const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) + ".csv";
     ok = write_case_csv((fs::path(out_dir) / "paper_table1" / name).string(), r) && ok;
@@ -90,8 +90,8 @@ bool run_osftde_paper(const std::string& out_dir, osftde::sim::PaperScenarioOpti
                                        {-60, -50, -40, -30, -20, -10, -5, 5, 10, 12.5, 15, 17.5, 20},
                                        &generated::paper_arm_alternating_5pct_schedule);
     print_amplitude_sweep(stdout, s, PaperModelError::params_5pct);
-    ok = write_amplitude_sweep_json((fs::path(out_dir) / "paper_amplitude_sweep.json").string(), s,
-                                    PaperModelError::params_5pct) && ok;
+    ok = cli::write_json_file((fs::path(out_dir) / "paper_amplitude_sweep.json").string(),
+                              amplitude_sweep_json(s, PaperModelError::params_5pct)) && ok;
   }
   std::printf("\nwrote %s/paper_table1.json, %s/paper_table1/*.csv\n", out_dir.c_str(), out_dir.c_str());
   return ok;
@@ -116,7 +116,8 @@ bool run_gauss_paper(const std::string& out_dir) {
                 gauss_nominal_inertia_table(GaussModelError::none).grid_half_width_deg * osftde::kPi / 180.0,
                 nominal[i].worst_energy_norm, nominal[i].admissible ? "" : " (NOT admissible)");
   print_gauss_table1(stdout, rows);
-  bool ok = write_gauss_table1_json((fs::path(out_dir) / "gauss_table1.json").string(), rows, o, nominal);
+  bool ok = osftde::cli::write_json_file((fs::path(out_dir) / "gauss_table1.json").string(),
+                                         gauss_table1_json(rows, o, nominal));
   for (const auto& r : rows) {
     for (const GaussCaseResult* c : {&r.slow, &r.fast}) {
       const std::string name = std::string(to_string(r.controller)) + "_" + to_string(r.model_error) +
@@ -141,9 +142,7 @@ bool run_gauss_larger_eights(const std::string& out_dir) {
               "(%d cells over joints 2 and 4)\n%6s %9s | %12s %12s %8s %6s | %12s %12s %8s %6s\n",
               scheduled.schedule->cell_count, "scale", "size[m]", "const RMS[m]", "const max[m]", "energy", "stop",
               "sched RMS[m]", "sched max[m]", "energy", "stop");
-  std::ofstream f(fs::path(out_dir) / "gauss_larger_eights.json");
-  f << "{\"cycle_s\": 4, \"model_error\": \"none\", \"rows\": [\n";
-  bool first = true;
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (double k : {1.0, 2.0, 3.0, 4.0}) {
     GaussScenarioOptions o;
     o.height *= k;
@@ -153,19 +152,20 @@ bool run_gauss_larger_eights(const std::string& out_dir) {
     std::printf("%6.1f %9.2f | %12.3e %12.3e %8.3f %6s | %12.3e %12.3e %8.3f %6s\n", k, 2 * o.height, c.rms_error_m,
                 c.max_error_m, c.max_tde_energy_norm, c.safe_stop || c.faulted ? "yes" : "no", s.rms_error_m,
                 s.max_error_m, s.max_tde_energy_norm, s.safe_stop || s.faulted ? "yes" : "no");
-    f << (first ? "" : ",\n") << "  {\"scale\": " << k << ", \"height_m\": " << 2 * o.height
-      << ", \"width_m\": " << o.width;
-    for (const auto* r : {&c, &s})
-      f << ", \"" << (r == &c ? "constant" : "scheduled") << "\": {\"rms_error_m\": " << r->rms_error_m
-        << ", \"max_error_m\": " << r->max_error_m << ", \"max_tde_energy_norm\": " << r->max_tde_energy_norm
-        << ", \"safe_stop\": " << (r->safe_stop ? "true" : "false") << ", \"faulted\": "
-        << (r->faulted ? "true" : "false") << "}";
-    f << "}";
-    first = false;
+    auto result = [](const GaussCaseResult& r) {
+      return nlohmann::ordered_json{{"rms_error_m", r.rms_error_m},
+                                    {"max_error_m", r.max_error_m},
+                                    {"max_tde_energy_norm", r.max_tde_energy_norm},
+                                    {"safe_stop", r.safe_stop},
+                                    {"faulted", r.faulted}};
+    };
+    rows.push_back({{"scale", k}, {"height_m", 2 * o.height}, {"width_m", o.width}, {"constant", result(c)},
+                    {"scheduled", result(s)}});
   }
-  f << "\n]}\n";
+  const bool ok = osftde::cli::write_json_file((fs::path(out_dir) / "gauss_larger_eights.json").string(),
+                                               {{"cycle_s", 4}, {"model_error", "none"}, {"rows", std::move(rows)}});
   std::printf("wrote %s/gauss_larger_eights.json\n", out_dir.c_str());
-  return static_cast<bool>(f);
+  return ok;
 }
 
 // Beyond both papers: contact on the Panda (press and slide, impedance
@@ -199,61 +199,63 @@ bool run_contact(const std::string& out_dir) {
   print_overactuated_study(stdout, over);
   for (const auto& c : over)
     ok = write_overactuated_csv((fs::path(out_dir) / "contact" / ("overactuated_" + c.name + ".csv")).string(), c) && ok;
-  std::FILE* f = std::fopen((fs::path(out_dir) / "contact_table.json").string().c_str(), "w");
-  if (!f) return false;
-  std::fprintf(f, "{\n");
-  ok = write_contact_json(f, rows, fidelity, o, fo) && ok;
-  std::fprintf(f, ",\n\"overactuated\": ");
-  ok = write_overactuated_json(f, over, oo) && ok;
-  std::fprintf(f, "\n}\n");
-  ok = std::fclose(f) == 0 && ok;
+  nlohmann::ordered_json table = contact_json(rows, fidelity, o, fo);
+  table["overactuated"] = overactuated_json(over, oo);
+  ok = osftde::cli::write_json_file((fs::path(out_dir) / "contact_table.json").string(), table) && ok;
   std::printf("wrote %s/contact_table.json, %s/contact/*.csv\n", out_dir.c_str(), out_dir.c_str());
   return ok;
 }
+
+// The command line, declared in one place.
+struct Options {
+  std::string out_dir = "results";
+  osftde::sim::PaperScenarioOptions paper;  // --duration, --amplitude, --realtime
+  bool no_sweep = false;
+  double identity_nominal = 0.0;  // --nominal-identity C (0: the tool's A_bar)
+  bool no_gauss = false, gauss_only = false, no_contact = false, contact_only = false;
+};
+
+void declare_options(CLI::App& app, Options& o) {
+  using osftde::cli::NonNegative;
+  using osftde::cli::Positive;
+  app.add_option("--out", o.out_dir, "directory of the JSON and CSV files");
+  app.add_option("--duration", o.paper.duration, "OSFTDE paper: scored time after the settle [s]")->check(Positive);
+  app.add_option("--amplitude", o.paper.swing_amplitude_deg, "OSFTDE paper: orientation swing amplitude [deg]");
+  app.add_flag("--no-sweep", o.no_sweep, "leave out the amplitude sweep and the larger figure eights");
+  app.add_option("--nominal-identity", o.identity_nominal,
+                 "OSFTDE paper rows with A_bar = C * I [kg m^2] instead of the tool's (0: the tool's)")
+      ->check(NonNegative);
+  app.add_flag("--realtime", o.paper.realtime,
+               "pace the loop on the wall clock (SCHED_FIFO, mlockall if permitted); skips the OSFTDE paper's sweep and contact");
+  app.add_flag("--no-gauss", o.no_gauss, "leave out the Gauss paper's figure eights");
+  app.add_flag("--gauss-only", o.gauss_only, "only the Gauss paper's figure eights (and the larger ones)");
+  app.add_flag("--no-contact", o.no_contact, "leave out contact and the overactuated arm");
+  app.add_flag("--contact-only", o.contact_only, "only contact and the overactuated arm");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace osftde;
-  using namespace osftde::sim;
-  std::string out_dir = "results";
-  PaperScenarioOptions o;
-  bool sweep = true;
-  double identity_nominal = 0.0;
-  bool gauss = true, paper = true, contact = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "host_sim: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--out") out_dir = value();
-    else if (a == "--duration") o.duration = std::atof(value());
-    else if (a == "--amplitude") o.swing_amplitude_deg = std::atof(value());
-    else if (a == "--no-sweep") sweep = false;
-    else if (a == "--realtime") o.realtime = true;
-    else if (a == "--nominal-identity") identity_nominal = std::atof(value());
-    else if (a == "--no-gauss") gauss = false;
-    else if (a == "--gauss-only") paper = contact = false;
-    else if (a == "--no-contact") contact = false;
-    else if (a == "--contact-only") paper = gauss = false;
-    else {
-      std::fprintf(stderr,
-                   "usage: host_sim [--out DIR] [--duration S] [--amplitude DEG] [--no-sweep] [--nominal-identity C] "
-                   "[--realtime] [--no-gauss] [--gauss-only] [--no-contact] [--contact-only]\n");
-      return 2;
-    }
-  }
   namespace fs = std::filesystem;
-  fs::create_directories(fs::path(out_dir) / "paper_table1");
-  fs::create_directories(fs::path(out_dir) / "gauss_table1");
-  fs::create_directories(fs::path(out_dir) / "contact");
+  Options opt;
+  CLI::App app{"host_sim: the OSFTDE paper's and the Gauss paper's experiments, contact and the overactuated arm, "
+               "through the firmware loop against the in-process plant",
+               "host_sim"};
+  cli::conventions(app);
+  declare_options(app, opt);
+  if (const int rc = cli::parse(app, argc, argv); rc >= 0) return rc;
+  const bool paper = !opt.gauss_only && !opt.contact_only;
+  const bool gauss = !opt.no_gauss && !opt.contact_only;
+  const bool contact = !opt.gauss_only && !opt.no_contact;
+
+  fs::create_directories(fs::path(opt.out_dir) / "paper_table1");
+  fs::create_directories(fs::path(opt.out_dir) / "gauss_table1");
+  fs::create_directories(fs::path(opt.out_dir) / "contact");
   bool ok = true;
-  if (paper) ok = run_osftde_paper(out_dir, o, sweep, identity_nominal);
-  if (gauss) ok = run_gauss_paper(out_dir) && ok;
-  if (gauss && sweep) ok = run_gauss_larger_eights(out_dir) && ok;
-  if (contact && !o.realtime) ok = run_contact(out_dir) && ok;
+  if (paper) ok = run_osftde_paper(opt.out_dir, opt.paper, !opt.no_sweep, opt.identity_nominal);
+  if (gauss) ok = run_gauss_paper(opt.out_dir) && ok;
+  if (gauss && !opt.no_sweep) ok = run_gauss_larger_eights(opt.out_dir) && ok;
+  if (contact && !opt.paper.realtime) ok = run_contact(opt.out_dir) && ok;
   return ok ? 0 : 1;
 }

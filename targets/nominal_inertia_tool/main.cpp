@@ -25,13 +25,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "osftde/controller_common.hpp"
 #include "osftde/nominal_inertia_table.hpp"
 #include "osftde/planar_chain.hpp"
@@ -43,16 +42,8 @@ namespace {
 using namespace osftde;
 constexpr double kDeg = kPi / 180.0;
 
-int usage(const char* why) {
-  std::fprintf(stderr,
-               "nominal_inertia_tool: %s\n"
-               "usage: nominal_inertia_tool --model paper_arm|paper_arm_alternating_5pct|panda|panda_alternating_10pct\n"
-               "       (--center D,...|--center-rad R,...) (--half-width DEG|--half-width-rad RAD) --points P\n"
-               "       [--norm energy|norm2] [--norm2-box on|off] --name IDENT --out FILE.hpp\n",
-               why);
-  return 2;
-}
-
+// The command line, declared in one place (declare_options); check_options
+// converts the degrees and checks what depends on the model.
 struct Options {
   std::string model_name, name, out_path, norm_name = "energy";
   std::vector<double> center;  // [rad]
@@ -61,7 +52,8 @@ struct Options {
   int points = 0;
   bool norm2_box = true;       // search the largest box where ||.||_2 < 1 (3^7 SVDs per probe on the Panda)
   // The schedule (empty: one constant A_bar).
-  std::vector<double> schedule_joints, schedule_lower, schedule_width, schedule_cells;  // lower, width [rad]
+  std::vector<int> schedule_joints, schedule_cells;     // joints 0-based (1-based on the command line)
+  std::vector<double> schedule_lower, schedule_width;  // [rad]
   double hysteresis = 0.0;  // [rad]
   // A cell is admissible when its worst case stays below this bound (1: the
   // stability condition itself). In the energy norm some scale always
@@ -71,17 +63,111 @@ struct Options {
   int other_points = 0;  // grid points of the unscheduled joints per cell (0: --points)
 };
 
-bool parse_list(const std::string& v, double unit, std::vector<double>& out) {
-  out.clear();
-  std::stringstream s(v);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    char* end = nullptr;
-    const double x = std::strtod(item.c_str(), &end);
-    if (item.empty() || *end != '\0') return false;
-    out.push_back(x * unit);
+int model_dof(const std::string& model) { return model.rfind("panda", 0) == 0 ? 7 : 3; }
+
+// As given on the command line, before check_options converts them.
+struct Given {
+  std::vector<double> center_deg, center_rad, lower_deg, width_deg;
+  CLI::Option *center = nullptr, *center_rad_opt = nullptr, *half_width = nullptr, *half_width_rad = nullptr;
+  double hysteresis_deg = 0.0;
+};
+
+void declare_options(CLI::App& app, Options& o, Given& g) {
+  using cli::NonNegative;
+  app.add_option("--model", o.model_name, "the robot model A(q) comes from")
+      ->required()
+      ->check(CLI::IsMember({"paper_arm", "paper_arm_alternating_5pct", "panda", "panda_alternating_10pct"}));
+  g.center = app.add_option("--center", g.center_deg, "grid centre q_c, one angle per joint [deg], comma-separated")
+                 ->delimiter(',')
+                 ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+                 ->default_str("");
+  g.center_rad_opt = app.add_option("--center-rad", g.center_rad, "grid centre q_c [rad] (instead of --center)")
+                         ->delimiter(',')
+                         ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+                         ->default_str("")
+                         ->excludes(g.center);
+  g.half_width = app.add_option_function<double>(
+                        "--half-width",
+                        [&o](double deg) {
+                          o.half_width_deg = deg;
+                          o.half_width = deg * kDeg;
+                        },
+                        "grid half width per joint [deg]")
+                     ->check(NonNegative);
+  g.half_width_rad = app.add_option_function<double>(
+                            "--half-width-rad",
+                            [&o](double rad) {
+                              o.half_width = rad;
+                              o.half_width_deg = rad / kDeg;
+                            },
+                            "grid half width per joint [rad] (instead of --half-width)")
+                         ->check(NonNegative)
+                         ->excludes(g.half_width);
+  app.add_option("--points", o.points, "grid points per joint")->required()->check(cli::at_least(1))->default_str("");
+  app.add_option("--norm", o.norm_name, "the criterion ||I - A^-1 A_bar||")->check(CLI::IsMember({"energy", "norm2"}));
+  app.add_option_function<std::string>(
+         "--norm2-box", [&o](const std::string& v) { o.norm2_box = v == "on"; },
+         "search the largest box around q_c where the 2-norm < 1 (default: on)")
+      ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--name", o.name, "the table's identifier in the header")->required();
+  app.add_option("--out", o.out_path, "the header to write")->required();
+  // The configuration-scheduled A_bar.
+  app.add_option("--schedule-joints", o.schedule_joints, "scheduled joints, 1-based, comma-separated (1..3 of them)")
+      ->delimiter(',')
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->default_str("");
+  app.add_option("--schedule-lower-deg", g.lower_deg, "lower edge of the cells per scheduled joint [deg]")
+      ->delimiter(',')
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->default_str("");
+  app.add_option("--schedule-width-deg", g.width_deg, "cell width per scheduled joint [deg]")
+      ->delimiter(',')
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->default_str("");
+  app.add_option("--schedule-cells", o.schedule_cells, "cells per scheduled joint")
+      ->delimiter(',')
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->default_str("");
+  app.add_option("--hysteresis-deg", g.hysteresis_deg, "switching hysteresis between cells [deg]")->check(NonNegative);
+  app.add_option("--schedule-max-norm", o.schedule_max_norm, "a cell is admissible when its worst case is below this")
+      ->check(cli::Positive);
+  app.add_option("--other-points", o.other_points, "grid points per unscheduled joint in a cell (0: --points)")
+      ->check(NonNegative);
+}
+
+// After parsing: degrees to radians, and what depends on the model.
+void check_options(Options& o, const Given& g) {
+  const int n = model_dof(o.model_name);
+  if (g.center->count() == 0 && g.center_rad_opt->count() == 0)
+    cli::usage_error("--center", "--center or --center-rad is required");
+  o.center.clear();
+  for (double d : g.center_deg) o.center.push_back(d * kDeg);
+  for (double r : g.center_rad) o.center.push_back(r);
+  if (static_cast<int>(o.center.size()) != n)
+    cli::usage_error(g.center->count() ? "--center" : "--center-rad",
+                     "needs " + std::to_string(n) + " comma-separated angles for model " + o.model_name);
+  if (g.half_width->count() == 0 && g.half_width_rad->count() == 0)
+    cli::usage_error("--half-width", "--half-width or --half-width-rad is required");
+  for (double d : g.lower_deg) o.schedule_lower.push_back(d * kDeg);
+  for (double d : g.width_deg) o.schedule_width.push_back(d * kDeg);
+  o.hysteresis = g.hysteresis_deg * kDeg;
+  const std::size_t dims = o.schedule_joints.size();
+  if (dims == 0 && (!o.schedule_lower.empty() || !o.schedule_width.empty() || !o.schedule_cells.empty()))
+    cli::usage_error("--schedule-joints", "the --schedule-* options need the scheduled joints");
+  if (dims == 0) return;
+  if (dims > static_cast<std::size_t>(kMaxScheduledJoints) || o.schedule_lower.size() != dims ||
+      o.schedule_width.size() != dims || o.schedule_cells.size() != dims)
+    cli::usage_error("--schedule-joints",
+                     "--schedule-joints, -lower-deg, -width-deg and -cells need one entry per scheduled joint (1..3)");
+  for (std::size_t d = 0; d < dims; ++d) {
+    if (o.schedule_joints[d] < 1 || o.schedule_joints[d] > n)
+      cli::usage_error("--schedule-joints", "joint " + std::to_string(o.schedule_joints[d]) + " is not in 1.." +
+                                                std::to_string(n));
+    if (o.schedule_cells[d] < 1) cli::usage_error("--schedule-cells", "fewer than one cell");
+    if (!(o.schedule_width[d] > 2.0 * o.hysteresis))
+      cli::usage_error("--schedule-width-deg", "a cell not wider than twice the hysteresis");
+    --o.schedule_joints[d];  // 0-based from here on
   }
-  return !out.empty();
 }
 
 // A brace list of 17-digit numbers (a row-major matrix, a vector, a list).
@@ -127,10 +213,7 @@ Mat<double, Model::dof, Model::dof> model_inertia(const Model& model, const Vec<
 template <typename Model>
 int run_schedule(const Model& model, const Options& o, const Vec<double, Model::dof>& center, TdeNorm norm) {
   constexpr int N = Model::dof;
-  const int dims = static_cast<int>(o.schedule_joints.size());
-  if (dims < 1 || dims > kMaxScheduledJoints || static_cast<int>(o.schedule_lower.size()) != dims ||
-      static_cast<int>(o.schedule_width.size()) != dims || static_cast<int>(o.schedule_cells.size()) != dims)
-    return usage("--schedule-joints, -lower-deg, -width-deg and -cells need one entry per scheduled joint (1..3)");
+  const int dims = static_cast<int>(o.schedule_joints.size());  // 1..kMaxScheduledJoints (check_options)
   NominalInertiaSchedule<N> s{};
   s.dims = dims;
   s.hysteresis = o.hysteresis;
@@ -140,8 +223,6 @@ int run_schedule(const Model& model, const Options& o, const Vec<double, Model::
     s.lower[d] = o.schedule_lower[d];
     s.cell_width[d] = o.schedule_width[d];
     s.cells[d] = static_cast<int>(o.schedule_cells[d]);
-    if (s.joint[d] < 0 || s.joint[d] >= N || s.cells[d] < 1 || !(s.cell_width[d] > 2.0 * s.hysteresis))
-      return usage("a scheduled joint out of range, fewer than one cell, or a cell not wider than twice the hysteresis");
     s.cell_count *= s.cells[d];
   }
   auto inertia_at = [&](const Vec<double, N>& q) { return model_inertia(model, q); };
@@ -221,9 +302,7 @@ int run_schedule(const Model& model, const Options& o, const Vec<double, Model::
 template <typename Model>
 int run(const Model& model, const Options& o) {
   constexpr int N = Model::dof;
-  if (static_cast<int>(o.center.size()) != N)
-    return usage(("--center needs " + std::to_string(N) + " comma-separated angles for this model").c_str());
-  Vec<double, N> center;
+  Vec<double, N> center;  // N angles (check_options)
   for (int i = 0; i < N; ++i) center(i) = o.center[i];
   const TdeNorm norm = o.norm_name == "energy" ? TdeNorm::energy : TdeNorm::norm2;
   if (!o.schedule_joints.empty()) return run_schedule(model, o, center, norm);
@@ -287,55 +366,16 @@ int run(const Model& model, const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
-    const std::string v = argv[++i];
-    if (a == "--model") o.model_name = v;
-    else if (a == "--name") o.name = v;
-    else if (a == "--out") o.out_path = v;
-    else if (a == "--norm") o.norm_name = v;
-    else if (a == "--half-width") {
-      o.half_width_deg = std::atof(v.c_str());
-      o.half_width = o.half_width_deg * kDeg;
-    } else if (a == "--half-width-rad") {
-      o.half_width = std::atof(v.c_str());
-      o.half_width_deg = o.half_width / kDeg;
-    }
-    else if (a == "--points") o.points = std::atoi(v.c_str());
-    else if (a == "--norm2-box") {
-      if (v != "on" && v != "off") return usage("--norm2-box is on or off");
-      o.norm2_box = v == "on";
-    } else if (a == "--schedule-joints" || a == "--schedule-cells") {
-      // 1-based joint numbers on the command line, as in the README
-      if (!parse_list(v, 1.0, a == "--schedule-joints" ? o.schedule_joints : o.schedule_cells))
-        return usage((a + " needs comma-separated numbers").c_str());
-      if (a == "--schedule-joints")
-        for (double& j : o.schedule_joints) j -= 1.0;
-    } else if (a == "--schedule-lower-deg" || a == "--schedule-width-deg") {
-      if (!parse_list(v, kDeg, a == "--schedule-lower-deg" ? o.schedule_lower : o.schedule_width))
-        return usage((a + " needs comma-separated numbers").c_str());
-    } else if (a == "--other-points") {
-      o.other_points = std::atoi(v.c_str());
-    } else if (a == "--schedule-max-norm") {
-      o.schedule_max_norm = std::atof(v.c_str());
-    } else if (a == "--hysteresis-deg") {
-      o.hysteresis = std::atof(v.c_str()) * kDeg;
-    } else if (a == "--center" || a == "--center-rad") {
-      if (!parse_list(v, a == "--center" ? kDeg : 1.0, o.center))
-        return usage((a + " needs comma-separated numbers").c_str());
-    } else {
-      return usage(("unknown option " + a).c_str());
-    }
-  }
-  if (o.name.empty() || o.out_path.empty()) return usage("--name and --out are required");
-  if (!(o.half_width >= 0.0) || o.points < 1) return usage("--half-width >= 0 and --points >= 1 are required");
-  if (o.norm_name != "energy" && o.norm_name != "norm2") return usage("--norm is energy or norm2");
+  Given given;
+  CLI::App app{"nominal_inertia_tool: chooses A_bar = s A(q_c) by the TDE stability condition ||I - A(q)^-1 A_bar|| < 1 "
+               "over a grid of postures and writes it as a header (with --schedule-*: a configuration-scheduled table)",
+               "nominal_inertia_tool"};
+  cli::conventions(app);
+  declare_options(app, o, given);
+  if (const int rc = cli::parse(app, argc, argv, [&] { check_options(o, given); }); rc >= 0) return rc;
   if (o.model_name == "paper_arm") return run(paper_3dof_arm<double>(), o);
   if (o.model_name == "paper_arm_alternating_5pct")  // links +5%, -5%, +5% in mass and inertia
     return run(scale_link_inertia(paper_3dof_arm<double>(), {0.05, -0.05, 0.05}), o);
   if (o.model_name == "panda") return run(models::panda<double>(), o);
-  if (o.model_name == "panda_alternating_10pct")  // the Gauss scenario's alternating_10pct controller model
-    return run(sim::panda_alternating_model<double>(0.1), o);
-  return usage(("unknown model '" + o.model_name + "'").c_str());
+  return run(sim::panda_alternating_model<double>(0.1), o);  // panda_alternating_10pct: the Gauss scenario's model
 }

@@ -9,11 +9,12 @@
 // the plant and the correcting element of osftde.hpp. Writes
 // DIR/sensing_study.json; prints both tables as Markdown.
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
+#include "json_file.hpp"
 #include "osftde/sim/sensing_study.hpp"
 #include "osftde_generated/nominal_inertia_paper_arm_alternating_5pct.hpp"
 
@@ -34,30 +35,34 @@ void print_row(std::FILE* out, const SensingStudyRow& r, bool friction_table) {
                  r.faulted ? " fault" : "");
 }
 
-void json_row(std::FILE* f, const SensingStudyRow& r, bool last) {
-  std::fprintf(f,
-               "    {\"sensing\": \"%s\", \"friction\": \"%s\", \"correction\": \"%s\", \"a_bar_scale\": %.3g, "
-               "\"filter_cutoff_hz\": %.6g, \"max_ee_deviation_m\": %.9g, \"max_orientation_error_deg\": %.9g, "
-               "\"torque_noise_rms_nm\": %.9g, \"rms_ee_deviation_m\": %.9g, \"event_ee_deviation_m\": %.9g, \"events\": %d, \"faulted\": %s}%s\n",
-               r.sensing.c_str(), r.friction.c_str(), r.correction.c_str(), r.a_bar_scale, r.filter_cutoff,
-               r.max_ee_deviation, r.max_orientation_error_deg, r.torque_noise, r.rms_ee_deviation, r.event_deviation,
-               r.events,
-               r.faulted ? "true" : "false", last ? "" : ",");
+nlohmann::ordered_json json_rows(const std::vector<SensingStudyRow>& rows) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const SensingStudyRow& r : rows)
+    out.push_back({{"sensing", r.sensing},
+                   {"friction", r.friction},
+                   {"correction", r.correction},
+                   {"a_bar_scale", r.a_bar_scale},
+                   {"filter_cutoff_hz", r.filter_cutoff},
+                   {"max_ee_deviation_m", r.max_ee_deviation},
+                   {"max_orientation_error_deg", r.max_orientation_error_deg},
+                   {"torque_noise_rms_nm", r.torque_noise},
+                   {"rms_ee_deviation_m", r.rms_ee_deviation},
+                   {"event_ee_deviation_m", r.event_deviation},
+                   {"events", r.events},
+                   {"faulted", r.faulted}});
+  return out;
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string out_dir = "results";
   PaperScenarioOptions base;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
-    else if (a == "--duration" && i + 1 < argc) base.duration = std::atof(argv[++i]);
-    else {
-      std::fprintf(stderr, "usage: sensing_study [--out DIR] [--duration S]\n");
-      return 2;
-    }
-  }
+  CLI::App app{"sensing_study: OSFTDE under real sensing and friction on the paper's 3-DOF case (two tables)",
+               "sensing_study"};
+  cli::conventions(app);
+  app.add_option("--out", out_dir, "directory of sensing_study.json");
+  app.add_option("--duration", base.duration, "scored time after the settle [s]")->check(cli::Positive);
+  if (const int rc = cli::parse(app, argc, argv); rc >= 0) return rc;
   const NominalInertia tool{table_matrix<double, 3>(generated::paper_arm_alternating_5pct.nominal_inertia_inverse)};
   const std::vector<SensingStudyRow> t1 = sensing_filter_table(base, tool);
   const std::vector<SensingStudyRow> t2 = friction_table(base, tool);
@@ -75,17 +80,12 @@ int main(int argc, char** argv) {
 
   std::filesystem::create_directories(out_dir);
   const std::string path = (std::filesystem::path(out_dir) / "sensing_study.json").string();
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) {
+  const nlohmann::ordered_json doc = {
+      {"model_error", "params_5pct"}, {"sensing_filter", json_rows(t1)}, {"friction", json_rows(t2)}};
+  if (!cli::write_json_file(path, doc)) {
     std::fprintf(stderr, "cannot write %s\n", path.c_str());
     return 1;
   }
-  std::fprintf(f, "{\n  \"model_error\": \"params_5pct\",\n  \"sensing_filter\": [\n");
-  for (std::size_t i = 0; i < t1.size(); ++i) json_row(f, t1[i], i + 1 == t1.size());
-  std::fprintf(f, "  ],\n  \"friction\": [\n");
-  for (std::size_t i = 0; i < t2.size(); ++i) json_row(f, t2[i], i + 1 == t2.size());
-  std::fprintf(f, "  ]\n}\n");
-  std::fclose(f);
   std::printf("\nwrote %s\n", path.c_str());
   return 0;
 }

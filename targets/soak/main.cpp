@@ -50,6 +50,7 @@
 #include <random>
 #include <string>
 
+#include "cli.hpp"
 #include "osftde/hal/control_loop.hpp"
 #include "osftde/sim/bus_case.hpp"
 #include "osftde/sim/gauss_loop_parts.hpp"
@@ -161,6 +162,7 @@ const char* reaction(Fault f) {
   return "?";
 }
 
+// The command line, declared in one place.
 struct Options {
   double seconds = 3600.0;
   std::uint64_t seed = 20261221;
@@ -168,29 +170,15 @@ struct Options {
   bool quiet = false;
 };
 
-[[noreturn]] void usage(const char* why) {
-  std::fprintf(stderr, "soak: %s\nusage: soak [--hours H | --seconds S] [--seed N] [--fault-every S] [--quiet]\n", why);
-  std::exit(2);
-}
-
-Options parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> const char* {
-      if (i + 1 >= argc) usage(("missing value after " + a).c_str());
-      return argv[++i];
-    };
-    if (a == "--hours") o.seconds = 3600.0 * std::atof(next());
-    else if (a == "--seconds") o.seconds = std::atof(next());
-    else if (a == "--seed") o.seed = std::strtoull(next(), nullptr, 10);
-    else if (a == "--fault-every") o.fault_every = std::atof(next());
-    else if (a == "--quiet") o.quiet = true;
-    else usage(("unknown option " + a).c_str());
-  }
-  if (!(o.seconds > 0.0)) usage("the duration must be > 0");
-  if (!(o.fault_every >= 0.2)) usage("--fault-every must be >= 0.2 s");
-  return o;
+void declare_options(CLI::App& app, Options& o) {
+  // --hours sets the same duration in hours (the default, one hour).
+  auto* hours = app.add_option_function<double>(
+                       "--hours", [&o](double h) { o.seconds = 3600.0 * h; }, "simulated time [h] (default: 1)")
+                    ->check(cli::Positive);
+  app.add_option("--seconds", o.seconds, "simulated time [s]")->check(cli::Positive)->excludes(hours);
+  app.add_option("--seed", o.seed, "seed of the fault draws");
+  app.add_option("--fault-every", o.fault_every, "mean running time between faults [s]")->check(cli::at_least(0.2));
+  app.add_flag("--quiet", o.quiet, "do not name each fault that is not answered as defined");
 }
 
 // Counters per fault kind.
@@ -201,7 +189,13 @@ struct KindCount {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options opt = parse(argc, argv);
+  Options opt;
+  CLI::App app{"soak: the Panda's figure eight through the firmware loop with injected faults and recoveries, "
+               "checked (exit 0 if every check holds, 1 if one fails, 2 on bad options)",
+               "soak"};
+  cli::conventions(app);
+  declare_options(app, opt);
+  if (const int rc = cli::parse(app, argc, argv); rc >= 0) return rc;
   sim::GaussScenarioOptions o;  // the Table I scenario: 1 kHz, the Panda's limits
   const double cycle_time = 4.0;  // the fast figure eight
   const sim::GaussCaseModels models = sim::gauss_case_models(sim::GaussModelError::alternating_10pct, o.relative_error);

@@ -818,7 +818,7 @@ TEST(EmulatedDrive, TheFramePathAllocatesNothing) {
   CHECK(r.drive(0).state() == cia::State::fault);  // 0x6007 = 1 (the default) on the timeout
   // Positive control: the counter sees an allocation.
   test::CountAllocations count;
-  std::vector<int> v(16);
+  test::allocate_once();
   CHECK(count.count() > 0);
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <nlohmann/json.hpp>
 
 #include "osftde/planar_chain.hpp"
 #include "osftde/sim/overactuated_scenario.hpp"
@@ -148,13 +149,7 @@ TEST(OveractuatedScenario, JsonIsOneObjectAndCsvHasAHeaderAndARowPerStep) {
   OveractuatedOptions o;
   o.duration = 0.05;
   const auto cases = run_overactuated_study(o, /*keep_rows=*/true);
-  std::FILE* f = std::tmpfile();
-  CHECK_TRUE(f != nullptr);
-  CHECK_TRUE(write_overactuated_json(f, cases, o));
-  std::rewind(f);
-  std::string json;
-  for (int ch = std::fgetc(f); ch != EOF; ch = std::fgetc(f)) json.push_back(char(ch));
-  std::fclose(f);
+  const std::string json = overactuated_json(cases, o).dump(1);
   CHECK_EQUAL('{', json.front());
   CHECK_EQUAL('}', json.back());
   long depth = 0, cases_seen = 0;

@@ -28,4 +28,9 @@ int __wrap_posix_memalign(void** p, std::size_t a, std::size_t n) { note(); retu
 namespace osftde::test {
 std::size_t allocation_count() { return g_count.load(); }
 void set_counting(bool on) { g_counting.store(on); }
+void allocate_once() {
+  void* (*volatile allocate)(std::size_t) = std::malloc;
+  void* p = allocate(64);
+  std::free(p);
+}
 }  // namespace osftde::test

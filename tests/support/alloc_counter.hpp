@@ -9,6 +9,11 @@ namespace osftde::test {
 
 std::size_t allocation_count();
 void set_counting(bool on);
+// One heap allocation and its release that no optimiser can remove (malloc
+// called through a volatile pointer, in this separate unit): the positive
+// control of a no-allocation test, which a `std::vector` the test does not
+// use is not (clang elides such allocations at -O1).
+void allocate_once();
 
 class CountAllocations {
  public:

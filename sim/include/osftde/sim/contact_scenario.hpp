@@ -41,6 +41,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "osftde/hal/control_task.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 
@@ -163,10 +165,11 @@ FidelityResult run_impedance_fidelity(ContactController c, GaussModelError e, co
 
 void print_contact_table(std::FILE* out, const std::vector<ContactCaseResult>& rows,
                          const std::vector<FidelityResult>& fidelity, const ContactScenarioOptions& o);
-// The "press_and_slide" and "impedance_fidelity" members of results/contact_table.json.
-bool write_contact_json(std::FILE* f, const std::vector<ContactCaseResult>& rows,
-                        const std::vector<FidelityResult>& fidelity, const ContactScenarioOptions& o,
-                        const FidelityOptions& fo);
+// An object with the "press_and_slide" and "impedance_fidelity" members of
+// results/contact_table.json (a non-finite measure as -1).
+nlohmann::ordered_json contact_json(const std::vector<ContactCaseResult>& rows,
+                                    const std::vector<FidelityResult>& fidelity, const ContactScenarioOptions& o,
+                                    const FidelityOptions& fo);
 bool write_contact_case_csv(const std::string& path, const ContactCaseResult& r);
 
 }  // namespace osftde::sim

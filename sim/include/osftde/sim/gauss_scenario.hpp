@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "osftde/hal/cyclic_executive.hpp"
 #include "osftde/nominal_inertia_table.hpp"
 #include "osftde/sim/bus_case.hpp"
@@ -131,8 +133,10 @@ struct GaussTableRow {
 std::vector<GaussTableRow> run_gauss_table1(const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal,
                                             bool keep_rows);
 void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows);
-bool write_gauss_table1_json(const std::string& path, const std::vector<GaussTableRow>& rows,
-                             const GaussScenarioOptions& o, const std::vector<GaussNominalInertia>& nominal);
+// results/gauss_table1.json: the scenario, OSFTDE's A_bar, the paper's rows and
+// ours (a non-finite error as -1).
+nlohmann::ordered_json gauss_table1_json(const std::vector<GaussTableRow>& rows, const GaussScenarioOptions& o,
+                                         const std::vector<GaussNominalInertia>& nominal);
 bool write_gauss_case_csv(const std::string& path, const GaussCaseResult& r);
 
 // The OSFTDE row of the figure eight over a bus the caller does not simulate:

@@ -33,6 +33,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "osftde/types.hpp"
 
 namespace osftde::sim {
@@ -101,10 +103,9 @@ struct OveractuatedCaseResult {
 // The five cases in the order above (pairs_pretension's c from pairs_identity's run).
 std::vector<OveractuatedCaseResult> run_overactuated_study(const OveractuatedOptions& o, bool keep_rows);
 void print_overactuated_study(std::FILE* f, const std::vector<OveractuatedCaseResult>& cases);
-// ONE JSON object, no trailing newline or comma: the caller embeds it as the
-// value of "overactuated" in results/contact_table.json.
-bool write_overactuated_json(std::FILE* f, const std::vector<OveractuatedCaseResult>& cases,
-                             const OveractuatedOptions& o);
+// The scenario and the cases: the caller embeds it as the value of
+// "overactuated" in results/contact_table.json.
+nlohmann::ordered_json overactuated_json(const std::vector<OveractuatedCaseResult>& cases, const OveractuatedOptions& o);
 bool write_overactuated_csv(const std::string& path, const OveractuatedCaseResult& r);
 
 }  // namespace osftde::sim

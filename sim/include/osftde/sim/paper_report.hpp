@@ -1,11 +1,14 @@
 // Runs the whole Table I experiment and writes its results: the printed table
-// (ours beside the paper's), results/paper_table1.json, one CSV per run, and
-// the amplitude sweep that shows where a constant A_bar stops working.
+// (ours beside the paper's), the document of results/paper_table1.json, one
+// CSV per run, and the amplitude sweep that shows where a constant A_bar stops
+// working (results/paper_amplitude_sweep.json).
 #pragma once
 
 #include <cstdio>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "osftde/sim/paper_scenario.hpp"
 
@@ -27,7 +30,9 @@ void print_paper_table1(std::FILE* out, const std::vector<PaperCaseResult>& rows
 // Loop counters of every run; with realtime pacing also wake-up latency and
 // control-task compute time (cyclictest style).
 void print_loop_timing(std::FILE* out, const std::vector<PaperCaseResult>& rows, bool realtime);
-bool write_paper_table1_json(const std::string& path, const std::vector<PaperCaseResult>& rows);
+// results/paper_table1.json: {"rows": [{controller, model_error, max_ee_deviation_m,
+// max_orientation_error_deg, faulted}, ...]}; a diverged run's numbers are null.
+nlohmann::ordered_json paper_table1_json(const std::vector<PaperCaseResult>& rows);
 bool write_case_csv(const std::string& path, const PaperCaseResult& r);
 
 struct SweepPoint {
@@ -43,6 +48,7 @@ std::vector<SweepPoint> run_amplitude_sweep(const PaperScenarioOptions& o, const
                                             PaperModelError e, const std::vector<double>& amplitudes_deg,
                                             const NominalInertiaSchedule<3>* schedule = nullptr);
 void print_amplitude_sweep(std::FILE* out, const std::vector<SweepPoint>& sweep, PaperModelError e);
-bool write_amplitude_sweep_json(const std::string& path, const std::vector<SweepPoint>& sweep, PaperModelError e);
+// results/paper_amplitude_sweep.json: {"model_error", "points": [...]}.
+nlohmann::ordered_json amplitude_sweep_json(const std::vector<SweepPoint>& sweep, PaperModelError e);
 
 }  // namespace osftde::sim

@@ -26,17 +26,10 @@
 
 #include <Eigen/Core>
 
+#include "osftde/sim/expected.hpp"
 #include "osftde/spatial_chain.hpp"
 
 namespace osftde::sim {
-
-template <typename T>
-struct Expected {
-  T value{};
-  std::string error;  // empty on success
-  bool ok() const { return error.empty(); }
-  explicit operator bool() const { return ok(); }
-};
 
 struct UrdfJointLimits {
   bool present = false;  // false: revolute written as `continuous`, prismatic with generous limits
