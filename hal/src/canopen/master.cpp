@@ -24,6 +24,20 @@ const char* to_string(MasterError e) {
   return "?";
 }
 
+const char* to_string(StepCheck c) {
+  switch (c) {
+    case StepCheck::none: return "none";
+    case StepCheck::equal: return "equal";
+    case StepCheck::all_bits_set: return "all_bits_set";
+    case StepCheck::rated_torque: return "rated_torque";
+    case StepCheck::encoder: return "encoder";
+    case StepCheck::joint_max_torque: return "joint_max_torque";
+    case StepCheck::plus_node_id: return "plus_node_id";
+    case StepCheck::mode_display: return "mode_display";
+  }
+  return "?";
+}
+
 namespace {
 // 0x60C2: period = value * 10^index s, value 1..255, index -3..-6.
 bool interpolation_period(TimeNs period, std::uint8_t& value, std::int8_t& index) {
@@ -126,12 +140,14 @@ void CanOpenMaster::build_steps() {
   interpolation_period(config_.period, ip_value, ip_index);
   int n = 0;
   auto add = [&](bool w, std::uint16_t index, std::uint8_t sub, std::uint8_t size, std::uint32_t value,
-                 std::uint8_t check = 0) { steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check}; };
-  add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, 1);
-  add(false, od::supported_drive_modes, 0, 4, kSupportsCst, 2);
-  add(false, od::rated_torque, 0, 4, 0, 3);
-  add(false, od::encoder_increments, 1, 4, 0, 4);
-  add(true, od::max_torque, 0, 2, 0, 5);  // value from the joint map
+                 StepCheck check = StepCheck::none) {
+    steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check};
+  };
+  add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, StepCheck::equal);
+  add(false, od::supported_drive_modes, 0, 4, kSupportsCst, StepCheck::all_bits_set);
+  add(false, od::rated_torque, 0, 4, 0, StepCheck::rated_torque);
+  add(false, od::encoder_increments, 1, 4, 0, StepCheck::encoder);
+  add(true, od::max_torque, 0, 2, 0, StepCheck::joint_max_torque);
   add(true, od::modes_of_operation, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque));
   add(true, od::interpolation_time_period, 1, 1, ip_value);
   add(true, od::interpolation_time_period, 2, 1, static_cast<std::uint8_t>(ip_index));
@@ -140,16 +156,16 @@ void CanOpenMaster::build_steps() {
   add(true, od::producer_heartbeat_time, 0, 2, config_.drive_heartbeat_ms);
   add(true, od::consumer_heartbeat_time, 1, 4,
       static_cast<std::uint32_t>(config_.master_node) << 16 | config_.drive_consumer_ms);
-  // PDOs by the CiA 301 procedure; check 6 = COB-ID base + node (bit 31 in value kept).
+  // PDOs by the CiA 301 procedure; the COB-ID is base + node (bit 31 in value kept).
   auto pdo = [&](std::uint16_t comm, std::uint16_t map, Function f, const PdoMapping& m, bool rpdo) {
-    add(true, comm, 1, 4, kPdoCobIdInvalid | static_cast<std::uint32_t>(f), 6);
+    add(true, comm, 1, 4, kPdoCobIdInvalid | static_cast<std::uint32_t>(f), StepCheck::plus_node_id);
     add(true, comm, 2, 1, kPdoSynchronous);
     add(true, map, 0, 1, 0);
     for (int i = 0; i < m.count; ++i)
       add(true, map, static_cast<std::uint8_t>(i + 1), 4, m.entries[static_cast<std::size_t>(i)]);
     add(true, map, 0, 1, m.count);
     if (rpdo) add(true, comm, 5, 2, config_.rpdo_timeout_ms);
-    add(true, comm, 1, 4, static_cast<std::uint32_t>(f), 6);
+    add(true, comm, 1, 4, static_cast<std::uint32_t>(f), StepCheck::plus_node_id);
   };
   pdo(od::rpdo_communication, od::rpdo_mapping, Function::rpdo1, kRpdo1, true);
   pdo(od::tpdo_communication, od::tpdo_mapping, Function::tpdo1, tpdo1_, false);
@@ -157,7 +173,8 @@ void CanOpenMaster::build_steps() {
   // After NMT start and the drive's first SYNC cycle (a drive may switch
   // modes only there): the mode it runs, 0x6061, must be the one written.
   start_step_ = n;
-  add(false, od::modes_of_operation_display, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque), 7);
+  add(false, od::modes_of_operation_display, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque),
+      StepCheck::mode_display);
   step_count_ = n;
 }
 
@@ -181,8 +198,8 @@ void CanOpenMaster::issue_sdo(int d, TimeNs now) {
   const auto i = static_cast<std::size_t>(d);
   const JointChannel& c = config_.channel[i];
   SdoStep s = steps_[static_cast<std::size_t>(step_[i])];
-  if (s.check == 5) s.value = c.max_torque_per_mille;
-  if (s.check == 6) s.value += c.node;
+  if (s.check == StepCheck::joint_max_torque) s.value = c.max_torque_per_mille;
+  if (s.check == StepCheck::plus_node_id) s.value += c.node;
   SdoMessage m;
   m.kind = s.write ? SdoKind::download_request : SdoKind::upload_request;
   m.index = s.index;
@@ -283,123 +300,159 @@ void CanOpenMaster::drain(TimeNs deadline, int bus, bool until_complete) {
 void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
   std::uint8_t node = 0;
   if ((node = node_of(Function::tpdo1, f.id)) != 0 || (node = node_of(Function::tpdo2, f.id)) != 0) {
-    const int d = drive_of(bus, node);
-    if (d < 0) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const auto i = static_cast<std::size_t>(d);
-    DriveView& v = views_[i];
-    std::uint32_t values[8] = {};
-    const bool first_pdo = f.id == cob_id(Function::tpdo1, node);
-    if (!unpack_pdo(first_pdo ? tpdo1_ : kTpdo2, f, values)) {
-      ++stats_.malformed_frames;
-      return;
-    }
-    if (phase_ == Phase::starting && first_pdo) started_[i] = true;
-    if (first_pdo) {
-      v.statusword = static_cast<std::uint16_t>(values[0]);
-      v.state = cia402::decode_statusword(v.statusword);
-      v.position = as_signed(values[1], 32);
-      if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
-      fresh_[i] |= 1;
-      stamp_[i] = f.stamp ? f.stamp : now();
-    } else {
-      v.velocity = as_signed(values[0], 32);
-      fresh_[i] |= 2;
-    }
+    on_tpdo(f, bus, node);
     return;
   }
   Heartbeat hb;
   if (decode_heartbeat(f, hb)) {
-    const int d = drive_of(bus, hb.node);
-    if (d < 0) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    DriveView& v = views_[static_cast<std::size_t>(d)];
-    v.nmt = hb.state;
-    v.last_heartbeat = now();
-    if (hb.state == NmtState::boot_up) {
-      // A drive that boots again once it was being configured has lost what
-      // it was told: during bring-up that fails it, after it the drive stays
-      // lost (its later heartbeats do not make it good again).
-      if (v.booted && (phase_ == Phase::configuring || phase_ == Phase::starting)) {
-        fail(MasterError::no_boot_up, d, "booted again during configuration (its settings are lost)");
-        return;
-      }
-      v.booted = true;
-      if (phase_ == Phase::done) v.rebooted = true;
-    }
-    v.heartbeat_lost = v.rebooted;
+    on_heartbeat(hb, bus);
     return;
   }
   Emergency e;
   if (decode_emcy(f, e)) {
-    const int d = drive_of(bus, e.node);
-    ++stats_.emergencies;
-    if (d >= 0) {
-      views_[static_cast<std::size_t>(d)].last_emcy = e.error_code;
-      ++views_[static_cast<std::size_t>(d)].emcy_count;
-    }
+    on_emcy(e, bus);
     return;
   }
   SdoMessage m;
   if (decode_sdo(f, true, m, node)) {
-    const int d = drive_of(bus, node);
-    if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const auto i = static_cast<std::size_t>(d);
-    if (!sdo_pending_[i]) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
-    char what[96];
-    std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
-    if (m.index != s.index || m.subindex != s.sub) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    if (m.kind == SdoKind::abort) {
-      fail(MasterError::sdo_abort, d, what, m.value);
-      return;
-    }
-    if (m.kind != (s.write ? SdoKind::download_response : SdoKind::upload_response)) {
-      ++stats_.malformed_frames;
-      return;
-    }
-    const JointChannel& c = config_.channel[i];
-    if (!s.write) {
-      bool ok = true;
-      std::uint32_t expected = s.value;
-      if (s.check == 1) ok = m.value == s.value;
-      if (s.check == 2) ok = (m.value & s.value) == s.value;
-      if (s.check == 3) ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
-      if (s.check == 4) ok = m.value == (expected = c.counts_per_turn);
-      if (s.check == 7)  // INTEGER8: one byte, or no size indicated
-        ok = (m.size == 0 || m.size == 1) && as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
-      if (!ok && s.check == 7) {
-        std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
-                      s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
-        fail(MasterError::mismatch, d, what);
-        return;
-      }
-      if (!ok) {
-        std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
-                      static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
-        fail(s.check == 1 || s.check == 2 ? MasterError::wrong_device : MasterError::mismatch, d, what);
-        return;
-      }
-    }
-    sdo_pending_[i] = false;
-    // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
-    ++step_[i];
-    if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
+    on_sdo_response(m, bus, node);
     return;
   }
+  count_undecoded(f);
+}
+
+// TPDO1 (statusword, position, torque actual) or TPDO2 (velocity) of this cycle.
+void CanOpenMaster::on_tpdo(const CanFrame& f, int bus, std::uint8_t node) {
+  const int d = drive_of(bus, node);
+  if (d < 0) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const auto i = static_cast<std::size_t>(d);
+  DriveView& v = views_[i];
+  std::uint32_t values[8] = {};
+  const bool first_pdo = f.id == cob_id(Function::tpdo1, node);
+  if (!unpack_pdo(first_pdo ? tpdo1_ : kTpdo2, f, values)) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (phase_ == Phase::starting && first_pdo) started_[i] = true;
+  if (first_pdo) {
+    v.statusword = static_cast<std::uint16_t>(values[0]);
+    v.state = cia402::decode_statusword(v.statusword);
+    v.position = as_signed(values[1], 32);
+    if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
+    fresh_[i] |= 1;
+    stamp_[i] = f.stamp ? f.stamp : now();
+  } else {
+    v.velocity = as_signed(values[0], 32);
+    fresh_[i] |= 2;
+  }
+}
+
+// NMT error control: a drive's heartbeat, or its boot-up message.
+void CanOpenMaster::on_heartbeat(const Heartbeat& hb, int bus) {
+  const int d = drive_of(bus, hb.node);
+  if (d < 0) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  DriveView& v = views_[static_cast<std::size_t>(d)];
+  v.nmt = hb.state;
+  v.last_heartbeat = now();
+  if (hb.state == NmtState::boot_up) {
+    // A drive that boots again once it was being configured has lost what
+    // it was told: during bring-up that fails it, after it the drive stays
+    // lost (its later heartbeats do not make it good again).
+    if (v.booted && (phase_ == Phase::configuring || phase_ == Phase::starting)) {
+      fail(MasterError::no_boot_up, d, "booted again during configuration (its settings are lost)");
+      return;
+    }
+    v.booted = true;
+    if (phase_ == Phase::done) v.rebooted = true;
+  }
+  v.heartbeat_lost = v.rebooted;
+}
+
+void CanOpenMaster::on_emcy(const Emergency& e, int bus) {
+  const int d = drive_of(bus, e.node);
+  ++stats_.emergencies;
+  if (d >= 0) {
+    views_[static_cast<std::size_t>(d)].last_emcy = e.error_code;
+    ++views_[static_cast<std::size_t>(d)].emcy_count;
+  }
+}
+
+// The answer to the drive's pending bring-up step: checked, then the next step.
+void CanOpenMaster::on_sdo_response(const SdoMessage& m, int bus, std::uint8_t node) {
+  const int d = drive_of(bus, node);
+  if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const auto i = static_cast<std::size_t>(d);
+  if (!sdo_pending_[i]) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
+  if (m.index != s.index || m.subindex != s.sub) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  if (m.kind == SdoKind::abort) {
+    char what[96];
+    std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
+    fail(MasterError::sdo_abort, d, what, m.value);
+    return;
+  }
+  if (m.kind != (s.write ? SdoKind::download_response : SdoKind::upload_response)) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (!s.write && !check_read(d, s, m)) return;
+  sdo_pending_[i] = false;
+  // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
+  ++step_[i];
+  if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
+}
+
+bool CanOpenMaster::check_read(int d, const SdoStep& s, const SdoMessage& m) {
+  const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
+  bool ok = true;
+  std::uint32_t expected = s.value;
+  switch (s.check) {
+    case StepCheck::equal: ok = m.value == s.value; break;
+    case StepCheck::all_bits_set: ok = (m.value & s.value) == s.value; break;
+    case StepCheck::rated_torque:
+      ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
+      break;
+    case StepCheck::encoder: ok = m.value == (expected = c.counts_per_turn); break;
+    case StepCheck::mode_display:  // INTEGER8: one byte, or no size indicated
+      ok = (m.size == 0 || m.size == 1) && as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
+      break;
+    case StepCheck::none:
+    case StepCheck::joint_max_torque:
+    case StepCheck::plus_node_id:
+      break;
+  }
+  if (ok) return true;
+  char what[96];
+  if (s.check == StepCheck::mode_display) {
+    std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
+                  s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
+    fail(MasterError::mismatch, d, what);
+    return false;
+  }
+  std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
+                static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
+  const bool identity = s.check == StepCheck::equal || s.check == StepCheck::all_bits_set;
+  fail(identity ? MasterError::wrong_device : MasterError::mismatch, d, what);
+  return false;
+}
+
+// Not a frame the master decodes: on one of its COB-IDs it is malformed, else unexpected.
+void CanOpenMaster::count_undecoded(const CanFrame& f) {
   if (node_of(Function::tpdo1, f.id) || node_of(Function::heartbeat, f.id) || node_of(Function::emcy, f.id) ||
       node_of(Function::sdo_tx, f.id))
     ++stats_.malformed_frames;

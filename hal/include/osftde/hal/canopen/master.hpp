@@ -71,6 +71,21 @@ enum class MasterError : std::uint8_t {
 };
 const char* to_string(MasterError e);
 
+// What a bring-up SDO step checks in the drive's answer (a read), or where the
+// value it writes comes from (a write). A failed equal / all_bits_set check is
+// a wrong device, a failed joint-map or mode check a mismatch.
+enum class StepCheck : std::uint8_t {
+  none = 0,              // read: any value is taken; write: the step's value as it is
+  equal = 1,             // read: exactly the step's value (0x1000 device type)
+  all_bits_set = 2,      // read: every bit of the step's value set (0x6502 supported drive modes)
+  rated_torque = 3,      // read: the joint map's rated torque in mN m (0x6076)
+  encoder = 4,           // read: the joint map's counts per turn (0x608F:1)
+  joint_max_torque = 5,  // write: the joint map's max torque in per mille (0x6072)
+  plus_node_id = 6,      // write: the step's value + the drive's node id (PDO COB-IDs)
+  mode_display = 7,      // read: INTEGER8 (one byte or no size indicated) equal to the step's value (0x6061)
+};
+const char* to_string(StepCheck c);
+
 // The per-drive view, as diagnostics and tests read it.
 struct DriveView {
   NmtState nmt = NmtState::boot_up;
@@ -149,15 +164,23 @@ class CanOpenMaster {
     std::uint8_t sub;
     std::uint8_t size;
     std::uint32_t value;   // to write, or expected (read)
-    std::uint8_t check;    // read: 0 none, 1 equal, 2 all bits of value set, 3 rated torque, 4 encoder,
-                           // 7 mode display (signed) equal; write: 5 value from the joint map, 6 + node
+    StepCheck check;
   };
   static constexpr int kMaxSteps = 48;
 
   void build_steps();
   void fail(MasterError e, int drive, const char* what, std::uint32_t code = 0);
   void drain(TimeNs deadline, int bus, bool until_complete);
+  // Every received frame, by kind: a TPDO (sample), NMT error control (heartbeat),
+  // EMCY, an SDO response (bring-up); anything else is counted.
   void dispatch(const CanFrame& f, int bus);
+  void on_tpdo(const CanFrame& f, int bus, std::uint8_t node);
+  void on_heartbeat(const Heartbeat& hb, int bus);
+  void on_emcy(const Emergency& e, int bus);
+  void on_sdo_response(const SdoMessage& m, int bus, std::uint8_t node);
+  void count_undecoded(const CanFrame& f);
+  // The answer to a read step against its check; false: the drive failed (fail() called).
+  bool check_read(int d, const SdoStep& s, const SdoMessage& m);
   bool send(int bus, const CanFrame& f, TimeNs deadline);
   int drive_of(int bus, std::uint8_t node) const;
   // Every drive of `bus` has sent this cycle's TPDOs (skip_lost: or lost its heartbeat).
