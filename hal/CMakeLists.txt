@@ -6,7 +6,7 @@
 # POSIX clock, real-time setup), in the spirit of ArduPilot's AP_HAL_Linux.
 add_library(osftde_hal STATIC
   src/canopen/protocol.cpp src/canopen/cia402.cpp src/canopen/pdo.cpp src/canopen/joint_map.cpp
-  src/canopen/bus_load.cpp src/canopen/master.cpp)
+  src/canopen/bus_load.cpp src/canopen/sdo_client.cpp src/canopen/master.cpp)
 add_library(osftde::hal ALIAS osftde_hal)
 target_include_directories(osftde_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(osftde_hal PUBLIC osftde::core)

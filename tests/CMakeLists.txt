@@ -165,7 +165,7 @@ add_subdirectory(fuzz)
 # decoding (a pure function, no socket). No Eigen-heavy header: it builds in
 # seconds.
 osftde_add_test_suite(canopen_tests LABEL unit
-  SOURCES canopen/test_canopen_codecs.cpp canopen/test_socketcan_decode.cpp
+  SOURCES canopen/test_canopen_codecs.cpp canopen/test_sdo_client.cpp canopen/test_socketcan_decode.cpp
   LIBS osftde::hal osftde::hal_linux)
 
 # The CANopen master against the drive emulator over the in-memory bus (label

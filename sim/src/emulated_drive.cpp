@@ -16,6 +16,7 @@ const char* to_string(Access a) {
     case Access::ro: return "ro";
     case Access::wo: return "wo";
     case Access::rw: return "rw";
+    case Access::constant: return "const";
   }
   return "?";
 }
@@ -23,8 +24,9 @@ const char* to_string(Access a) {
 namespace {
 
 constexpr DataType kU8 = DataType::unsigned8, kU16 = DataType::unsigned16, kU32 = DataType::unsigned32,
-                   kI8 = DataType::integer8, kI16 = DataType::integer16, kI32 = DataType::integer32;
-constexpr Access kRo = Access::ro, kRw = Access::rw, kWo = Access::wo;
+                   kI8 = DataType::integer8, kI16 = DataType::integer16, kI32 = DataType::integer32,
+                   kStr = DataType::visible_string;
+constexpr Access kRo = Access::ro, kRw = Access::rw, kWo = Access::wo, kConst = Access::constant;
 // Not a CiA-assigned vendor ID ("OSFT"): an emulator must not claim a real vendor's.
 constexpr std::uint32_t kVendorId = 0x4F534654;
 constexpr TimeNs kTxTimeout = hal::kNsPerMs;            // a send may wait this long for a full queue
@@ -46,6 +48,19 @@ constexpr ObjectEntry obj(std::uint16_t index, std::uint8_t sub, DataType t, Acc
   return e;
 }
 
+constexpr std::uint32_t text_length(const char* t) {
+  std::uint32_t n = 0;
+  while (t[n] != '\0') ++n;
+  return n;
+}
+
+// A VISIBLE_STRING object: its value (and default) is its length, its bytes are kept apart.
+constexpr ObjectEntry text(std::uint16_t index, std::uint8_t sub, Access a, const char* def, const char* name) {
+  ObjectEntry e = obj(index, sub, kStr, a, false, text_length(def), name);
+  e.text = def;
+  return e;
+}
+
 // The object dictionary (CiA 301 communication area, CiA 402 drive profile),
 // sorted by index and sub-index. Defaults: CiA 301/402 where they give one;
 // the PDOs default to the firmware's mapping (pdo.hpp: RPDO1 controlword +
@@ -57,6 +72,9 @@ constexpr std::array<ObjectEntry, EmulatedDrive::kObjectCount> kObjects = {{
     obj(0x1000, 0, kU32, kRo, false, co::kDeviceTypeServoDrive, "Device type"),
     obj(0x1001, 0, kU8, kRo, true, 0, "Error register"),
     obj(0x1006, 0, kU32, kRw, false, 0, "Communication cycle period"),
+    text(0x1008, 0, kConst, kDeviceName, "Manufacturer device name"),
+    text(0x1009, 0, kConst, kHardwareVersion, "Manufacturer hardware version"),
+    text(0x100A, 0, kConst, kSoftwareVersion, "Manufacturer software version"),
     obj(0x1016, 0, kU8, kRo, false, 1, "Highest sub-index supported"),
     obj(0x1016, 1, kU32, kRw, false, 0, "Consumer heartbeat time 1"),
     obj(0x1017, 0, kU16, kRw, false, 0, "Producer heartbeat time"),
@@ -100,6 +118,7 @@ constexpr std::array<ObjectEntry, EmulatedDrive::kObjectCount> kObjects = {{
     obj(0x1A01, 7, kU32, kRw, false, 0, "Application object 7"),
     obj(0x1A01, 8, kU32, kRw, false, 0, "Application object 8"),
     obj(kFaultInjectionObject, 0, kU16, kWo, false, 0, "Fault injection (error code)"),
+    text(kJointLabelObject, 0, kRw, "joint", "Joint label"),
     obj(0x6007, 0, kI16, kRw, false, 1, "Abort connection option code"),
     obj(0x6040, 0, kU16, kRw, true, 0, "Controlword"),
     obj(0x6041, 0, kU16, kRo, true, 0, "Statusword"),
@@ -130,6 +149,17 @@ constexpr bool sorted(const std::array<ObjectEntry, EmulatedDrive::kObjectCount>
   return true;
 }
 static_assert(sorted(kObjects), "the dictionary is sorted and has no duplicates");
+
+constexpr bool texts_fit(const std::array<ObjectEntry, EmulatedDrive::kObjectCount>& t) {
+  int n = 0;
+  for (const ObjectEntry& e : t) {
+    if (e.type != DataType::visible_string) continue;
+    if (e.text == nullptr || e.value > kMaxTextBytes) return false;
+    ++n;
+  }
+  return n == kTextObjects;
+}
+static_assert(texts_fit(kObjects), "every string has a default that fits, and its storage");
 
 constexpr std::uint32_t type_mask(DataType t) {
   return co::size_of(t) >= 4 ? 0xFFFFFFFFu : (1u << (8 * co::size_of(t))) - 1u;
@@ -186,8 +216,38 @@ bool EmulatedDrive::configure(const co::JointChannel& channel, const DriveParame
   s_producer_ = find(co::od::producer_heartbeat_time, 0);
   s_consumer_ = find(co::od::consumer_heartbeat_time, 1);
   s_rpdo_timer_ = find(co::od::rpdo_communication, 5);
-  rebuild_pdos();
+  int k = 0;
+  for (std::size_t i = 0; i < od_.size(); ++i)
+    if (od_[i].type == DataType::visible_string) text_slot_[static_cast<std::size_t>(k++)] = static_cast<int>(i);
+  load_defaults(false);
   return true;
+}
+
+int EmulatedDrive::text_of(int slot) const {
+  for (int k = 0; k < kTextObjects; ++k)
+    if (text_slot_[static_cast<std::size_t>(k)] == slot) return k;
+  return -1;
+}
+
+std::uint32_t EmulatedDrive::write_text(int slot, const std::uint8_t* bytes, std::size_t length) {
+  const int k = text_of(slot);
+  if (k < 0) return co::sdo_abort::general;
+  if (length > kMaxTextBytes) return co::sdo_abort::length_too_high;
+  auto& t = text_[static_cast<std::size_t>(k)];
+  t.fill(0);
+  for (std::size_t i = 0; i < length; ++i) t[i] = bytes[i];
+  set(slot, static_cast<std::uint32_t>(length));
+  return 0;
+}
+
+int EmulatedDrive::read_text(std::uint16_t index, std::uint8_t subindex, char* out, std::size_t capacity) const {
+  const int s = find(index, subindex);
+  const int k = s < 0 ? -1 : text_of(s);
+  if (k < 0) return -1;
+  const std::size_t n = get(s);
+  for (std::size_t i = 0; i < n && i < capacity; ++i)
+    out[i] = static_cast<char>(text_[static_cast<std::size_t>(k)][i]);
+  return static_cast<int>(n);
 }
 
 int EmulatedDrive::find(std::uint16_t index, std::uint8_t sub) const {
@@ -225,8 +285,14 @@ bool EmulatedDrive::read_object(std::uint16_t index, std::uint8_t subindex, std:
 }
 
 void EmulatedDrive::load_defaults(bool communication_only) {
-  for (ObjectEntry& e : od_)
-    if (!communication_only || (e.index >= 0x1000 && e.index <= 0x1FFF)) e.value = e.default_value;
+  for (std::size_t i = 0; i < od_.size(); ++i) {
+    ObjectEntry& e = od_[i];
+    if (communication_only && (e.index < 0x1000 || e.index > 0x1FFF)) continue;
+    e.value = e.default_value;
+    if (e.text != nullptr)
+      write_text(static_cast<int>(i), reinterpret_cast<const std::uint8_t*>(e.text), e.default_value);
+  }
+  transfer_ = SdoTransfer{};
   rebuild_pdos();
 }
 
@@ -306,6 +372,7 @@ void EmulatedDrive::handle_nmt(const co::NmtFrame& m) {
     case co::NmtCommand::stop:
       leave_operational();
       nmt_ = co::NmtState::stopped;
+      transfer_ = SdoTransfer{};  // no SDO in stopped: an open transfer is gone
       break;
     case co::NmtCommand::enter_pre_operational:
       leave_operational();
@@ -424,12 +491,31 @@ void EmulatedDrive::latch_rpdo() {
 
 // ---- SDO server ---------------------------------------------------------
 
+// CiA 301 7.2.4.3: byte 0 of an SDO frame is the command, its bits 7..5 the
+// command specifier. What the server receives: 0 download segment, 1
+// initiate download (bit 1 e: expedited), 2 initiate upload, 3 upload
+// segment, 4 abort; 5 and 6 are block transfers (not supported).
+namespace {
+constexpr std::uint8_t kSdoDownloadSegment = 0, kSdoInitiateDownload = 1, kSdoInitiateUpload = 2,
+                       kSdoUploadSegment = 3, kSdoAbort = 4;
+constexpr std::uint8_t kSdoExpedited = 0x02, kSdoSizeIndicated = 0x01, kSdoToggle = 0x10, kSdoLast = 0x01;
+}  // namespace
+
 void EmulatedDrive::handle_sdo(const CanFrame& f) {
+  const bool whole = f.dlc == 8 && !f.rtr;
+  const std::uint8_t cs = f.data[0] >> 5;
+  if (whole && (cs == kSdoDownloadSegment || cs == kSdoUploadSegment ||
+                (cs == kSdoInitiateDownload && (f.data[0] & kSdoExpedited) == 0))) {
+    sdo_segmented(f);
+    return;
+  }
+  // A client abort ends the open transfer; so does a new initiate (the client gave the old one up).
+  if (whole && (cs == kSdoAbort || cs == kSdoInitiateDownload || cs == kSdoInitiateUpload)) transfer_ = SdoTransfer{};
   co::SdoMessage m;
   std::uint8_t node = 0;
   co::SdoMessage reply;
   if (!co::decode_sdo(f, false, m, node)) {
-    // Segmented and block transfers, unknown command specifiers, a DLC other than 8.
+    // Block transfers, unknown command specifiers, reserved bits, a DLC other than 8.
     // The abort names the object the request named, if its bytes were sent (DLC >= 4;
     // bytes past the DLC are not part of the frame), else object 0x0000:00.
     reply.kind = co::SdoKind::abort;
@@ -445,6 +531,7 @@ void EmulatedDrive::handle_sdo(const CanFrame& f) {
         std::uint32_t value = 0;
         std::uint8_t size = 0;
         code = sdo_upload(m.index, m.subindex, value, size);
+        if (code == 0 && sdo_upload_string(m.index, m.subindex)) return;  // segmented: answered there
         reply.kind = co::SdoKind::upload_response;
         reply.value = value;
         reply.size = size;
@@ -455,7 +542,7 @@ void EmulatedDrive::handle_sdo(const CanFrame& f) {
         reply.kind = co::SdoKind::download_response;
         break;
       case co::SdoKind::abort:
-        return;  // the client aborts: no transfer is open (expedited only)
+        return;  // the client aborts: not answered
       default:
         code = co::sdo_abort::command_invalid;
         break;
@@ -466,9 +553,152 @@ void EmulatedDrive::handle_sdo(const CanFrame& f) {
       reply.size = 0;
     }
   }
-  const CanFrame out = co::encode_sdo(reply, channel_.node, /*from_server=*/true);
-  if (reply.kind == co::SdoKind::abort) ++counters_.sdo_aborts;
-  transmit(out, counters_.tx_sdo);
+  sdo_send(co::encode_sdo(reply, channel_.node, /*from_server=*/true), reply.kind == co::SdoKind::abort);
+}
+
+void EmulatedDrive::sdo_send(const CanFrame& f, bool abort) {
+  if (abort) {
+    ++counters_.sdo_aborts;
+    transfer_ = SdoTransfer{};  // an abort ends the transfer
+  }
+  transmit(f, counters_.tx_sdo);
+}
+
+// Abort transfer (CiA 301 7.2.4.3.17): 0x80, the multiplexer, the code (little endian).
+void EmulatedDrive::sdo_abort(std::uint16_t index, std::uint8_t sub, std::uint32_t code) {
+  CanFrame f;
+  f.id = co::cob_id(co::Function::sdo_tx, channel_.node);
+  f.dlc = 8;
+  f.data = {static_cast<std::uint8_t>(kSdoAbort << 5), static_cast<std::uint8_t>(index & 0xFF),
+            static_cast<std::uint8_t>(index >> 8), sub, static_cast<std::uint8_t>(code & 0xFF),
+            static_cast<std::uint8_t>((code >> 8) & 0xFF), static_cast<std::uint8_t>((code >> 16) & 0xFF),
+            static_cast<std::uint8_t>(code >> 24)};
+  sdo_send(f, true);
+}
+
+// An upload of a string that does not fit an expedited answer (empty or over
+// 4 bytes): initiate upload response 0x41 (scs 2, e = 0, s = 1), the
+// multiplexer, the length in bytes 4..7; the segments follow on request.
+bool EmulatedDrive::sdo_upload_string(std::uint16_t index, std::uint8_t sub) {
+  const int s = find(index, sub);
+  const int k = text_of(s);
+  if (k < 0) return false;
+  const std::uint32_t length = get(s);
+  if (length >= 1 && length <= 4) return false;  // expedited
+  transfer_ = SdoTransfer{};
+  transfer_.kind = SdoTransfer::Kind::upload;
+  transfer_.slot = s;
+  transfer_.index = index;
+  transfer_.subindex = sub;
+  transfer_.size = length;
+  transfer_.data = text_[static_cast<std::size_t>(k)];  // the value as it is now, for the whole transfer
+  CanFrame f;
+  f.id = co::cob_id(co::Function::sdo_tx, channel_.node);
+  f.dlc = 8;
+  f.data = {static_cast<std::uint8_t>(kSdoInitiateUpload << 5 | kSdoSizeIndicated), static_cast<std::uint8_t>(index & 0xFF),
+            static_cast<std::uint8_t>(index >> 8), sub, static_cast<std::uint8_t>(length & 0xFF),
+            static_cast<std::uint8_t>((length >> 8) & 0xFF), 0, 0};
+  sdo_send(f, false);
+  return true;
+}
+
+// Segmented transfers (CiA 301 7.2.4.3.5-.9), the server's side:
+//  - initiate download, e = 0 (byte 0 001x nn0s): s = 1: the size in bytes
+//    4..7; answered 0x60 + the multiplexer;
+//  - download segment (000t nnnc): up to 7 bytes, 7 - n of them data, c = 1
+//    on the last; answered 001t 0000 (scs 1, the same t); the value is
+//    written (and checked as an expedited write would be) at the last;
+//  - upload segment request (011t 0000): answered 000t nnnc with the next up
+//    to 7 bytes, c = 1 on the last.
+// t is 0 in the first segment and alternates; a segment whose t did not
+// alternate is aborted with 0x05030000, a segment without an open transfer
+// (or of the other direction) with 0x05040001.
+void EmulatedDrive::sdo_segmented(const CanFrame& f) {
+  const std::uint8_t cmd = f.data[0];
+  const std::uint8_t cs = cmd >> 5;
+  const bool t = (cmd & kSdoToggle) != 0;
+  if (cs == kSdoInitiateDownload) {
+    transfer_ = SdoTransfer{};  // a new initiate ends the open transfer
+    const auto index = static_cast<std::uint16_t>(f.data[1] | f.data[2] << 8);
+    const std::uint8_t sub = f.data[3];
+    if ((cmd & 0x1C) != 0) return sdo_abort(index, sub, co::sdo_abort::command_invalid);  // x, n reserved with e = 0
+    const int s = find(index, sub);
+    if (s < 0) return sdo_abort(index, sub, index_exists(index) ? co::sdo_abort::no_subindex : co::sdo_abort::no_object);
+    const ObjectEntry& e = od_[static_cast<std::size_t>(s)];
+    if (e.access == Access::ro || e.access == Access::constant) return sdo_abort(index, sub, co::sdo_abort::read_only);
+    const bool indicated = (cmd & kSdoSizeIndicated) != 0;
+    const std::size_t size = static_cast<std::size_t>(f.data[4]) | static_cast<std::size_t>(f.data[5]) << 8 |
+                             static_cast<std::size_t>(f.data[6]) << 16 | static_cast<std::size_t>(f.data[7]) << 24;
+    const bool is_text = e.type == DataType::visible_string;
+    if (indicated && is_text && size > kMaxTextBytes) return sdo_abort(index, sub, co::sdo_abort::length_too_high);
+    if (indicated && !is_text && size != co::size_of(e.type)) return sdo_abort(index, sub, co::sdo_abort::length_mismatch);
+    transfer_.kind = SdoTransfer::Kind::download;
+    transfer_.slot = s;
+    transfer_.index = index;
+    transfer_.subindex = sub;
+    transfer_.size_indicated = indicated;
+    transfer_.size = size;
+    CanFrame r;
+    r.id = co::cob_id(co::Function::sdo_tx, channel_.node);
+    r.dlc = 8;
+    r.data = {0x60, f.data[1], f.data[2], sub, 0, 0, 0, 0};  // scs 3: initiate download response
+    sdo_send(r, false);
+    return;
+  }
+  const bool download = cs == kSdoDownloadSegment;
+  const SdoTransfer::Kind wanted = download ? SdoTransfer::Kind::download : SdoTransfer::Kind::upload;
+  if (transfer_.kind != wanted) {
+    // No such transfer open: as any command the server cannot take, the abort
+    // echoes the bytes where an initiate has its multiplexer.
+    const std::uint16_t index = static_cast<std::uint16_t>(f.data[1] | f.data[2] << 8);
+    const std::uint8_t sub = f.data[3];
+    transfer_ = SdoTransfer{};
+    return sdo_abort(index, sub, co::sdo_abort::command_invalid);
+  }
+  const std::uint16_t index = transfer_.index;
+  const std::uint8_t sub = transfer_.subindex;
+  if (!download && (cmd & 0x0F) != 0) return sdo_abort(index, sub, co::sdo_abort::command_invalid);  // reserved
+  if (t != transfer_.toggle) return sdo_abort(index, sub, co::sdo_abort::toggle_bit);
+  CanFrame r;
+  r.id = co::cob_id(co::Function::sdo_tx, channel_.node);
+  r.dlc = 8;
+  if (!download) {
+    const std::size_t left = transfer_.size - transfer_.offset;
+    const std::size_t count = left < 7 ? left : 7;
+    const bool last = transfer_.offset + count == transfer_.size;
+    r.data[0] = static_cast<std::uint8_t>((t ? kSdoToggle : 0) | (7 - count) << 1 | (last ? kSdoLast : 0));
+    for (std::size_t i = 0; i < count; ++i) r.data[1 + i] = transfer_.data[transfer_.offset + i];
+    transfer_.offset += count;
+    transfer_.toggle = !t;
+    if (last) transfer_ = SdoTransfer{};
+    sdo_send(r, false);
+    return;
+  }
+  const std::size_t count = 7 - ((cmd >> 1) & 0x07);
+  const bool last = (cmd & kSdoLast) != 0;
+  const ObjectEntry& e = od_[static_cast<std::size_t>(transfer_.slot)];
+  const bool is_text = e.type == DataType::visible_string;
+  const std::size_t capacity = is_text ? kMaxTextBytes : co::size_of(e.type);
+  if (transfer_.offset + count > capacity) return sdo_abort(index, sub, co::sdo_abort::length_too_high);
+  for (std::size_t i = 0; i < count; ++i) transfer_.data[transfer_.offset + i] = f.data[1 + i];
+  transfer_.offset += count;
+  transfer_.toggle = !t;
+  if (last) {
+    const std::size_t n = transfer_.offset;
+    if (transfer_.size_indicated && n != transfer_.size) return sdo_abort(index, sub, co::sdo_abort::length_mismatch);
+    std::uint32_t code = 0;
+    if (is_text) {
+      code = write_text(transfer_.slot, transfer_.data.data(), n);
+    } else {
+      std::uint32_t v = 0;
+      for (std::size_t i = n; i-- > 0;) v = v << 8 | transfer_.data[i];
+      code = n == 0 ? co::sdo_abort::length_too_low : sdo_download(index, sub, v, static_cast<std::uint8_t>(n));
+    }
+    if (code != 0) return sdo_abort(index, sub, code);
+    transfer_ = SdoTransfer{};
+  }
+  r.data[0] = static_cast<std::uint8_t>(0x20 | (t ? kSdoToggle : 0));  // scs 1: download segment response
+  sdo_send(r, false);
 }
 
 std::uint32_t EmulatedDrive::sdo_upload(std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
@@ -477,6 +707,14 @@ std::uint32_t EmulatedDrive::sdo_upload(std::uint16_t index, std::uint8_t sub, s
   if (s < 0) return index_exists(index) ? co::sdo_abort::no_subindex : co::sdo_abort::no_object;
   const ObjectEntry& e = od_[static_cast<std::size_t>(s)];
   if (e.access == Access::wo) return co::sdo_abort::write_only;
+  const int k = text_of(s);
+  if (k >= 0) {  // a string of 1..4 bytes goes expedited (longer ones: sdo_upload_string)
+    const std::uint32_t n = e.value < 4 ? e.value : 4;
+    value = 0;
+    for (std::uint32_t i = n; i-- > 0;) value = value << 8 | text_[static_cast<std::size_t>(k)][i];
+    size = static_cast<std::uint8_t>(n);
+    return 0;
+  }
   value = e.value;
   size = co::size_of(e.type);
   return 0;
@@ -488,7 +726,8 @@ std::uint32_t EmulatedDrive::check_mapping_entry(bool rpdo, std::uint32_t entry)
   const ObjectEntry& o = od_[static_cast<std::size_t>(s)];
   if (!o.pdo_mappable) return co::sdo_abort::not_mappable;
   // An RPDO writes its objects, a TPDO reads them.
-  if (rpdo ? o.access == Access::ro : o.access == Access::wo) return co::sdo_abort::not_mappable;
+  if (rpdo ? (o.access == Access::ro || o.access == Access::constant) : o.access == Access::wo)
+    return co::sdo_abort::not_mappable;
   if (co::entry_bits(entry) != 8 * co::size_of(o.type)) return co::sdo_abort::not_mappable;
   return 0;
 }
@@ -533,7 +772,13 @@ std::uint32_t EmulatedDrive::sdo_download(std::uint16_t index, std::uint8_t sub,
   const int s = find(index, sub);
   if (s < 0) return index_exists(index) ? co::sdo_abort::no_subindex : co::sdo_abort::no_object;
   const ObjectEntry& e = od_[static_cast<std::size_t>(s)];
-  if (e.access == Access::ro) return co::sdo_abort::read_only;
+  if (e.access == Access::ro || e.access == Access::constant) return co::sdo_abort::read_only;
+  if (e.type == DataType::visible_string) {  // expedited: the string is the 1..4 bytes sent (all 4 if no size)
+    std::uint8_t bytes[4];
+    const std::uint8_t n = size == 0 ? 4 : size;
+    for (std::uint8_t i = 0; i < n; ++i) bytes[i] = static_cast<std::uint8_t>(value >> (8 * i));
+    return write_text(s, bytes, n);
+  }
   if (size != 0 && size != co::size_of(e.type)) return co::sdo_abort::length_mismatch;
   const std::uint32_t v = value & type_mask(e.type);
 

@@ -510,8 +510,8 @@ int main(int argc, char** argv) {
   for (int b = 0; b < buses; ++b) print_can_stats(stdout, ifaces[b].ifname(), ifaces[b].stats(), ifaces[b].state());
   for (int i = 0; i < map.joints; ++i) {
     const auto& d = master.drive(i);
-    std::printf("drive %d (bus %d, node %d): NMT %s, CiA 402 %s, EMCY %u (last 0x%04X %s)%s\n", i,
-                mc.channel[static_cast<std::size_t>(i)].bus, mc.channel[static_cast<std::size_t>(i)].node,
+    std::printf("drive %d (bus %d, node %d, \"%s\"): NMT %s, CiA 402 %s, EMCY %u (last 0x%04X %s)%s\n", i,
+                mc.channel[static_cast<std::size_t>(i)].bus, mc.channel[static_cast<std::size_t>(i)].node, d.device_name,
                 hal::canopen::to_string(d.nmt), hal::cia402::to_string(d.state), d.emcy_count, d.last_emcy,
                 d.emcy_count ? hal::canopen::emcy_code_name(d.last_emcy) : "-", d.heartbeat_lost ? ", heartbeat lost" : "");
   }

@@ -306,16 +306,16 @@ TEST(BusLoad, MasterRefusesAnExchangeThatDoesNotFitAndSaysByHowMuch) {
 TEST_GROUP(MasterSteps){};
 
 TEST(MasterSteps, EveryStepCheckAndErrorHasItsOwnName) {
-  // The bring-up's check kinds (were the magic numbers 0..7 of the step table).
-  const char* seen[8] = {};
-  for (int c = 0; c <= 7; ++c) {
+  // The bring-up's check kinds (0..7 were the magic numbers of the step table).
+  const char* seen[9] = {};
+  for (int c = 0; c <= 8; ++c) {
     const char* name = to_string(static_cast<StepCheck>(c));
     CHECK_TEXT(std::strcmp(name, "?") != 0, "a check without a name");
     for (int k = 0; k < c; ++k) CHECK_TEXT(std::strcmp(seen[k], name) != 0, name);
     seen[c] = name;
   }
   STRCMP_EQUAL("mode_display", to_string(StepCheck::mode_display));
-  STRCMP_EQUAL("?", to_string(static_cast<StepCheck>(8)));
+  STRCMP_EQUAL("?", to_string(static_cast<StepCheck>(9)));
   for (int e = 0; e <= static_cast<int>(MasterError::send_failed); ++e)
     CHECK(std::strcmp(to_string(static_cast<MasterError>(e)), "?") != 0);
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/models/panda.hpp"
@@ -159,6 +160,38 @@ TEST(MasterWithEmulator, BringUpConfiguresEveryDriveBySdoAndStartsIt) {
     CHECK_EQUAL(rig.map.channel[static_cast<std::size_t>(i)].max_torque_per_mille, v);
     CHECK(d.read_object(0x1016, 1, v));
     CHECK_EQUAL(0x7Fu << 16 | 250u, v);        // consumer of the firmware's heartbeat
+  }
+}
+
+TEST(MasterWithEmulator, BringUpReadsEachDrivesDeviceNameInSegments) {
+  Rig rig;
+  // A listener on node 1's SDO channel (both directions).
+  sim::VirtualCanBus::Endpoint* tap = rig.can.open();
+  const hal::CanFilter channel[2] = {{0x601, 0x7FF}, {0x581, 0x7FF}};
+  CHECK(tap->set_filters(channel, 2));
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  for (int i = 0; i < 3; ++i) STRCMP_EQUAL("OSFTDE drive", master.drive(i).device_name);
+  // The frames of 0x1008, as CiA 301 writes them: initiate upload; its segmented answer with the
+  // size 12; segment requests t 0 and t 1; 7 bytes, then 5 (t 1, n 2, c 1).
+  std::vector<hal::CanFrame> frames;
+  hal::CanFrame f;
+  while (tap->receive(f, rig.can.now()) == hal::CanResult::ok) frames.push_back(f);
+  LONGS_EQUAL(0, tap->stats().rx_dropped);
+  const std::uint32_t ids[6] = {0x601, 0x581, 0x601, 0x581, 0x601, 0x581};
+  const std::uint8_t expected[6][8] = {{0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}, {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0},
+                                       {0x60, 0, 0, 0, 0, 0, 0, 0},          {0x00, 'O', 'S', 'F', 'T', 'D', 'E', ' '},
+                                       {0x70, 0, 0, 0, 0, 0, 0, 0},          {0x15, 'd', 'r', 'i', 'v', 'e', 0, 0}};
+  std::size_t at = 0;
+  while (at < frames.size() && !(frames[at].id == 0x601 && frames[at].data[0] == 0x40 && frames[at].data[1] == 0x08 &&
+                                 frames[at].data[2] == 0x10))
+    ++at;
+  CHECK_TEXT(at + 6 <= frames.size(), "the upload of 0x1008 is on the bus");
+  for (std::size_t k = 0; k < 6 && at + k < frames.size(); ++k) {
+    const hal::CanFrame& g = frames[at + k];
+    UNSIGNED_LONGS_EQUAL(ids[k], g.id);
+    LONGS_EQUAL(8, g.dlc);
+    for (std::size_t b = 0; b < 8; ++b) LONGS_EQUAL(expected[k][b], g.data[b]);
   }
 }
 

@@ -246,6 +246,47 @@ struct ArmRig : Rig<ArmPlant> {
 
 double rad_per_s(const co::JointChannel& c, std::int32_t counts_per_s) { return co::joint_velocity(c, counts_per_s); }
 
+// ---- SDO frames written out byte by byte (CiA 301 7.2.4.3) -------------
+// Byte 0: the command specifier in bits 7..5; an initiate has e in bit 1 and
+// s in bit 0 (n in bits 3..2 when expedited); a segment has t in bit 4, n
+// (bytes without data) in bits 3..1, c (last) in bit 0.
+
+// Sends the 8 bytes to node j's SDO server (0x600 + node) and returns its one answer (0x580 + node).
+CanFrame sdo_exchange(ArmRig& r, int j, std::initializer_list<int> bytes) {
+  CanFrame f;
+  f.id = co::cob_id(co::Function::sdo_rx, r.node(j));
+  f.dlc = 8;
+  std::size_t i = 0;
+  for (int b : bytes) f.data[i++] = static_cast<std::uint8_t>(b);
+  r.client_of(j).send(f, 0);
+  CanFrame answer;
+  int answers = 0;
+  for (const CanFrame& g : r.drain())
+    if (g.id == co::cob_id(co::Function::sdo_tx, r.node(j))) {
+      answer = g;
+      ++answers;
+    }
+  LONGS_EQUAL_TEXT(1, answers, "one SDO answer per request");
+  return answer;
+}
+
+void check_sdo_bytes(const CanFrame& f, std::initializer_list<int> bytes) {
+  LONGS_EQUAL(8, f.dlc);
+  std::size_t i = 0;
+  for (int b : bytes) {
+    char where[32];
+    std::snprintf(where, sizeof where, "byte %d", static_cast<int>(i));
+    LONGS_EQUAL_TEXT(b, f.data[i], where);
+    ++i;
+  }
+}
+
+std::string text_of(const sim::EmulatedDrive& d, std::uint16_t index) {
+  char buf[sim::kMaxTextBytes];
+  const int n = d.read_text(index, 0, buf, sizeof buf);
+  return n < 0 ? std::string("(not a string)") : std::string(buf, static_cast<std::size_t>(n));
+}
+
 }  // namespace
 
 // ---- The virtual bus ----------------------------------------------------
@@ -432,10 +473,21 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
   // The mapping of a valid PDO cannot change.
   UNSIGNED_LONGS_EQUAL(ab::device_state, r.write(0, co::od::tpdo_mapping, 0, 0, 1));
   UNSIGNED_LONGS_EQUAL(ab::device_state, r.write(0, co::od::tpdo_mapping, 1, co::map_entry(0x6041, 0, 16), 4));
-  // Segmented and block transfers, unknown commands.
-  const std::uint8_t commands[] = {0x21 /* segmented download */, 0x00 /* download segment */,
-                                   0x60 /* upload segment */, 0xA0 /* block upload */, 0xC2 /* block download */,
-                                   0xE0 /* reserved */, 0x41 /* upload with reserved bits */};
+  // Segments without a transfer open, block transfers, unknown commands.
+  const std::uint8_t commands[] = {0x00 /* download segment */, 0x60 /* upload segment */, 0xA0 /* block upload */,
+                                   0xC2 /* block download */, 0xE0 /* reserved */, 0x41 /* upload with reserved bits */};
+  {  // A segmented download of the 2-byte controlword that indicates 0 bytes (bytes 4..7).
+    CanFrame f;
+    f.id = co::cob_id(co::Function::sdo_rx, r.node(0));
+    f.dlc = 8;
+    f.data[0] = 0x21;
+    co::put_le(f, 1, 2, co::od::controlword);
+    co::SdoMessage reply;
+    CHECK(r.sdo_raw(0, f, reply));
+    CHECK(reply.kind == co::SdoKind::abort);
+    UNSIGNED_LONGS_EQUAL(ab::length_mismatch, reply.value);
+    LONGS_EQUAL(co::od::controlword, reply.index);
+  }
   for (std::uint8_t cmd : commands) {
     CanFrame f;
     f.id = co::cob_id(co::Function::sdo_rx, r.node(0));
@@ -476,6 +528,91 @@ TEST(EmulatedDrive, SdoAbortsWithTheRightCode) {
   UNSIGNED_LONGS_EQUAL(0, r.drive(0).counters().faults_injected);
   UNSIGNED_LONGS_EQUAL(0x201, r.value_of(0, co::od::rpdo_communication, 1));  // valid again, as it was
   UNSIGNED_LONGS_EQUAL(44, r.emulator.counters().sdo_aborts);  // every abort above, the 5 short requests too
+}
+
+TEST(EmulatedDrive, SegmentedUploadOfTheDeviceNameAsInCia301) {
+  ArmRig r;
+  r.drain();
+  // Initiate upload 0x1008:00: 40 08 10 00 00 00 00 00. The answer: scs 2, e 0, s 1 (0x41), the
+  // multiplexer, the size 12 in bytes 4..7 ("OSFTDE drive": 12 characters, more than 4: segmented).
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0});
+  // Upload segment t = 0 (ccs 3: 0x60): 7 bytes, t 0, n 0, c 0: 0x00.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x00, 'O', 'S', 'F', 'T', 'D', 'E', ' '});
+  // t = 1 (0x70): the last 5 bytes, t 1, n 2 (bytes 6 and 7 carry no data), c 1: 0x10 | 2 << 1 | 1 = 0x15.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x70, 0, 0, 0, 0, 0, 0, 0}), {0x15, 'd', 'r', 'i', 'v', 'e', 0, 0});
+  // The transfer is over: another segment request is no command the server can take.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x80, 0, 0, 0, 0x01, 0x00, 0x04, 0x05});
+  // 0x1009 (8 bytes: 7 + 1, n 6: 0x10 | 6 << 1 | 1 = 0x1D) and 0x100A the same way.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x09, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x09, 0x10, 0x00, 0x08, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x00, 'e', 'm', 'u', 'l', 'a', 't', 'e'});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x70, 0, 0, 0, 0, 0, 0, 0}), {0x1D, 'd', 0, 0, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x0A, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x0A, 0x10, 0x00, 12, 0, 0, 0});
+  // The strings are constant: a download is refused (0x06010002), expedited or segmented.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x23, 0x08, 0x10, 0x00, 'a', 'b', 'c', 'd'}), {0x80, 0x08, 0x10, 0x00, 0x02, 0x00, 0x01, 0x06});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x21, 0x08, 0x10, 0x00, 12, 0, 0, 0}), {0x80, 0x08, 0x10, 0x00, 0x02, 0x00, 0x01, 0x06});
+}
+
+TEST(EmulatedDrive, SegmentedDownloadOfNineBytesAsInCia301) {
+  ArmRig r;
+  r.drain();
+  STRCMP_EQUAL("joint", text_of(r.drive(1), sim::kJointLabelObject).c_str());
+  // Initiate download 0x2001:00 of 9 bytes: ccs 1, e 0, s 1 (0x21), the size in bytes 4..7.
+  // The answer: scs 3 (0x60) and the multiplexer.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x21, 0x01, 0x20, 0x00, 0x09, 0, 0, 0}), {0x60, 0x01, 0x20, 0x00, 0, 0, 0, 0});
+  // Segment 1: ccs 0, t 0, n 0, c 0 (0x00) and 7 bytes; confirmed scs 1, t 0: 0x20.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x00, 's', 'h', 'o', 'u', 'l', 'd', 'e'}), {0x20, 0, 0, 0, 0, 0, 0, 0});
+  // Segment 2, the last: t 1, n 5 (2 data bytes), c 1: 0x10 | 5 << 1 | 1 = 0x1B; confirmed 0x30.
+  STRCMP_EQUAL("joint", text_of(r.drive(1), sim::kJointLabelObject).c_str());  // written at the last segment
+  check_sdo_bytes(sdo_exchange(r, 1, {0x1B, 'r', '1', 0, 0, 0, 0, 0}), {0x30, 0, 0, 0, 0, 0, 0, 0});
+  STRCMP_EQUAL("shoulder1", text_of(r.drive(1), sim::kJointLabelObject).c_str());
+  STRCMP_EQUAL("joint", text_of(r.drive(0), sim::kJointLabelObject).c_str());  // the other drives: untouched
+  // Read back: 9 bytes in two segments, the last with n 5.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x40, 0x01, 0x20, 0x00, 0, 0, 0, 0}), {0x41, 0x01, 0x20, 0x00, 0x09, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x00, 's', 'h', 'o', 'u', 'l', 'd', 'e'});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x70, 0, 0, 0, 0, 0, 0, 0}), {0x1B, 'r', '1', 0, 0, 0, 0, 0});
+  // A string of up to 4 bytes goes expedited both ways: download 0x27 (ccs 1, n 1: 3 bytes, e 1, s 1),
+  // upload answered 0x47 (scs 2, n 1, e 1, s 1).
+  check_sdo_bytes(sdo_exchange(r, 1, {0x27, 0x01, 0x20, 0x00, 'a', 'b', 'c', 0}), {0x60, 0x01, 0x20, 0x00, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x40, 0x01, 0x20, 0x00, 0, 0, 0, 0}), {0x47, 0x01, 0x20, 0x00, 'a', 'b', 'c', 0});
+  // Longer than the string can hold (32 bytes): 0x06070012 at the initiate, the label as it was.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x21, 0x01, 0x20, 0x00, 33, 0, 0, 0}), {0x80, 0x01, 0x20, 0x00, 0x12, 0x00, 0x07, 0x06});
+  // A size indicated and then not sent: 0x06070010 at the last segment, nothing written.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x21, 0x01, 0x20, 0x00, 9, 0, 0, 0}), {0x60, 0x01, 0x20, 0x00, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x03, 'x', 'y', 'z', 0, 0, 0, 0}), {0x80, 0x01, 0x20, 0x00, 0x10, 0x00, 0x07, 0x06});
+  STRCMP_EQUAL("abc", text_of(r.drive(1), sim::kJointLabelObject).c_str());
+  // A fixed-size object may be downloaded in segments too: 0x6072 = 1500 (2 bytes), the checks as expedited.
+  check_sdo_bytes(sdo_exchange(r, 1, {0x21, 0x72, 0x60, 0x00, 2, 0, 0, 0}), {0x60, 0x72, 0x60, 0x00, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x0B, 0xDC, 0x05, 0, 0, 0, 0, 0}), {0x20, 0, 0, 0, 0, 0, 0, 0});
+  UNSIGNED_LONGS_EQUAL(1500, r.value_of(1, co::od::max_torque, 0));
+  check_sdo_bytes(sdo_exchange(r, 1, {0x21, 0x72, 0x60, 0x00, 2, 0, 0, 0}), {0x60, 0x72, 0x60, 0x00, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 1, {0x0B, 0xFF, 0xFF, 0, 0, 0, 0, 0}), {0x80, 0x72, 0x60, 0x00, 0x30, 0x00, 0x09, 0x06});
+  UNSIGNED_LONGS_EQUAL(1500, r.value_of(1, co::od::max_torque, 0));
+}
+
+TEST(EmulatedDrive, ASegmentWhoseToggleBitDidNotAlternateIsAborted) {
+  ArmRig r;
+  r.drain();
+  // Upload: the first segment request must have t = 0; t = 1 is aborted with 0x05030000 ("toggle
+  // bit not alternated"): 80, the transfer's multiplexer 08 10 00, the code little endian 00 00 03 05.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x70, 0, 0, 0, 0, 0, 0, 0}), {0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x03, 0x05});
+  // The same after a good first segment: t = 0 twice.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x00, 'O', 'S', 'F', 'T', 'D', 'E', ' '});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x03, 0x05});
+  // The abort ended the transfer: the next segment request has none to belong to.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x70, 0, 0, 0, 0, 0, 0, 0}), {0x80, 0, 0, 0, 0x01, 0x00, 0x04, 0x05});
+  // Download: segment 1 with t = 0, then t = 0 again: aborted, nothing written.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x21, 0x01, 0x20, 0x00, 0x09, 0, 0, 0}), {0x60, 0x01, 0x20, 0x00, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x00, 's', 'h', 'o', 'u', 'l', 'd', 'e'}), {0x20, 0, 0, 0, 0, 0, 0, 0});
+  check_sdo_bytes(sdo_exchange(r, 0, {0x0B, 'r', '1', 0, 0, 0, 0, 0}), {0x80, 0x01, 0x20, 0x00, 0x00, 0x00, 0x03, 0x05});
+  STRCMP_EQUAL("joint", text_of(r.drive(0), sim::kJointLabelObject).c_str());
+  // A client abort (80 ... on 0x600 + node) ends a transfer without an answer.
+  check_sdo_bytes(sdo_exchange(r, 0, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0});
+  co::SdoMessage client_abort{co::SdoKind::abort, 0x1008, 0, co::sdo_abort::timeout, 0}, reply;
+  CHECK_FALSE(r.sdo(0, client_abort, reply));
+  check_sdo_bytes(sdo_exchange(r, 0, {0x60, 0, 0, 0, 0, 0, 0, 0}), {0x80, 0, 0, 0, 0x01, 0x00, 0x04, 0x05});
+  UNSIGNED_LONGS_EQUAL(5, r.drive(0).counters().sdo_aborts);
 }
 
 TEST(EmulatedDrive, RejectedMappingsAbortAndLeaveTheMappingAsItWas) {
@@ -1178,6 +1315,13 @@ TEST(EmulatedDriveEds, EveryObjectMatchesTheEdsBothWays) {
     LONGS_EQUAL_TEXT(e.pdo_mappable ? 1 : 0, number(k.at("pdomapping")), where.c_str());
     LONGS_EQUAL_TEXT(7, number(k.at("objecttype")), where.c_str());
     const std::string d = k.at("defaultvalue");
+    if (e.type == co::DataType::visible_string) {  // CiA 306: a string's DefaultValue is its characters
+      CHECK_TEXT(e.text != nullptr, where.c_str());
+      STRCMP_EQUAL_TEXT(e.text, d.c_str(), where.c_str());
+      LONGS_EQUAL_TEXT(std::strlen(e.text), e.default_value, where.c_str());
+      CHECK_TEXT(var, where.c_str());  // a plain variable: no parent section to check
+      continue;
+    }
     const int bits = 8 * co::size_of(e.type);
     const bool is_signed = e.type == co::DataType::integer8 || e.type == co::DataType::integer16 || e.type == co::DataType::integer32;
     const long def = is_signed ? co::as_signed(e.default_value, bits) : static_cast<long>(e.default_value);

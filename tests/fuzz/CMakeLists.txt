@@ -79,7 +79,7 @@ set(sources_canopen_protocol ${hal_src}/protocol.cpp)
 set(sources_canopen_pdo ${hal_src}/pdo.cpp ${hal_src}/cia402.cpp)
 set(sources_cia402 ${hal_src}/cia402.cpp)
 set(sources_socketcan_error_frame ${root}/hal/linux/src/socketcan.cpp)
-set(sources_canopen_master ${hal_src}/master.cpp ${hal_src}/protocol.cpp ${hal_src}/pdo.cpp ${hal_src}/cia402.cpp
+set(sources_canopen_master ${hal_src}/master.cpp ${hal_src}/sdo_client.cpp ${hal_src}/protocol.cpp ${hal_src}/pdo.cpp ${hal_src}/cia402.cpp
                            ${hal_src}/joint_map.cpp ${hal_src}/bus_load.cpp)
 set(sources_emulated_drive ${root}/sim/src/emulated_drive.cpp ${hal_src}/protocol.cpp ${hal_src}/pdo.cpp
                            ${hal_src}/cia402.cpp ${hal_src}/joint_map.cpp)

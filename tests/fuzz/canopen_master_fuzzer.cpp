@@ -31,13 +31,14 @@
 // record), and after every cycle:
 //  - every frame the master sends is one it may send and decodes with the
 //    codecs: NMT, SYNC (only once it has sent NMT start), its heartbeat
-//    (pre-operational or operational), SDO
-//    requests to a configured node of that bus, RPDO1 to a configured node
+//    (pre-operational or operational), SDO requests (expedited, segmented)
+//    and aborts (timeout, toggle bit, size) to a configured node of that bus,
+//    RPDO1 to a configured node
 //    with a CiA 402 command word and a torque within the drive's 0x6072;
 //  - error() is a valid MasterError, error_text() is terminated, failed
 //    bring-up <=> an error, done => none;
 //  - each drive's state is decode_statusword(statusword) and a valid enum,
-//    its NMT state valid, its samples finite;
+//    its NMT state valid, its samples finite, its device name terminated;
 //  - malformed + unexpected + EMCY counts <= frames delivered;
 //  - drives().all_enabled => every drive operation enabled.
 #include <cmath>
@@ -155,10 +156,17 @@ class FakeIface final : public CanIface {
     }
     if (const std::uint8_t node = node_of(Function::sdo_rx, f.id)) {
       SdoMessage m;
+      SdoSegmented g;
       std::uint8_t n = 0;
-      FUZZ_CHECK(decode_sdo(f, false, m, n) && n == node);
-      FUZZ_CHECK(m.kind == SdoKind::upload_request || m.kind == SdoKind::download_request);
-      FUZZ_CHECK(drive_on_this_bus(node) >= 0);
+      if (decode_sdo(f, false, m, n)) {
+        FUZZ_CHECK(m.kind == SdoKind::upload_request || m.kind == SdoKind::download_request ||
+                   (m.kind == SdoKind::abort &&
+                    (m.value == sdo_abort::timeout || m.value == sdo_abort::toggle_bit ||
+                     m.value == sdo_abort::out_of_memory || m.value == sdo_abort::length_mismatch)));
+      } else {
+        FUZZ_CHECK(decode_sdo_segmented(f, false, g, n));  // a segment request (upload) or a segment (download)
+      }
+      FUZZ_CHECK(n == node && drive_on_this_bus(node) >= 0);
       return;
     }
     if (const std::uint8_t node = node_of(Function::rpdo1, f.id)) {
@@ -202,6 +210,7 @@ void check_master(const CanOpenMaster& master, BringUp b, const Feed& feed) {
     FUZZ_CHECK(v.state == cia::decode_statusword(v.statusword) || (v.statusword == 0 && v.state == cia::State::unknown));
     FUZZ_CHECK(valid_nmt(v.nmt));
     FUZZ_CHECK(!v.configured || b == BringUp::done);
+    FUZZ_CHECK(std::memchr(v.device_name, '\0', sizeof v.device_name) != nullptr);
     FUZZ_CHECK(std::isfinite(master.position(i)) && std::isfinite(master.velocity(i)) &&
                std::isfinite(master.torque_actual(i)));
   }

@@ -1,8 +1,9 @@
 // libFuzzer target: the CiA 301 codecs of hal/canopen/protocol.hpp on
 // arbitrary frames (the record layout of fuzz_frames.hpp).
 //
-// Every record is given to every decoder (NMT, SYNC, heartbeat, EMCY, SDO in
-// both directions). Checked per decoder:
+// Every record is given to every decoder (NMT, SYNC, heartbeat, EMCY, SDO
+// expedited / abort and SDO segmented, each in both directions). Checked per
+// decoder:
 //  - the result does not depend on the bytes past dlc (the frame again with
 //    those bytes changed decodes identically), and dlc > 8 or RTR is refused;
 //  - a decoded value is a valid enum / in range (NMT command and state, SDO
@@ -10,12 +11,15 @@
 //  - decode then encode gives the same frame: every byte the decoder reads
 //    (NMT, SYNC, EMCY: all of them; heartbeat: all but the node-guarding
 //    toggle bit 7; SDO: the command specifier, e/s/n where they apply, the
-//    multiplexer and the data bytes of the transfer) is reproduced, and the
-//    encoder writes 0 into the rest; the encoded frame decodes to the same message;
+//    multiplexer and the data bytes of the transfer; segmented SDO: the
+//    command byte, the multiplexer and size of an initiate, a segment's
+//    7 - n data bytes) is reproduced, and the encoder writes 0 into the rest;
+//    the encoded frame decodes to the same message;
 //  - the COB-ID ranges are disjoint: at most one decoder accepts a frame.
 // And the other way: a message built from the record's bytes (valid fields
 // only) encodes to a frame that decodes back to it. `ctl` picks the SDO kind
-// for that direction (ctl % 5) and, bit 3, an abort's sender (server).
+// for that direction (ctl % 5) and, bit 3, an abort's sender (server); the
+// segmented kind is ctl % 6.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -174,6 +178,55 @@ int decode_sdo_checked(const CanFrame& f, bool from_server) {
   return 1;
 }
 
+bool same(const SdoSegmented& a, const SdoSegmented& b) {
+  return a.kind == b.kind && a.index == b.index && a.subindex == b.subindex && a.size_indicated == b.size_indicated &&
+         a.size == b.size && a.toggle == b.toggle && a.last == b.last && a.count == b.count &&
+         std::memcmp(a.data, b.data, a.count) == 0;
+}
+
+bool initiate(SdoSegmentedKind k) {
+  return k == SdoSegmentedKind::download_initiate || k == SdoSegmentedKind::upload_initiate_response;
+}
+bool segment(SdoSegmentedKind k) {
+  return k == SdoSegmentedKind::download_segment || k == SdoSegmentedKind::upload_segment;
+}
+bool from_server_kind(SdoSegmentedKind k) {
+  return k == SdoSegmentedKind::upload_initiate_response || k == SdoSegmentedKind::download_segment_response ||
+         k == SdoSegmentedKind::upload_segment;
+}
+
+int decode_sdo_segmented_checked(const CanFrame& f, bool from_server) {
+  SdoSegmented m, m2;
+  std::uint8_t node = 0, node2 = 0;
+  const bool ok = decode_sdo_segmented(f, from_server, m, node);
+  FUZZ_CHECK(decode_sdo_segmented(fuzz::with_garbage_past_dlc(f), from_server, m2, node2) == ok);
+  if (!ok) return 0;
+  check_accepted(f);
+  FUZZ_CHECK(same(m, m2) && node == node2);
+  FUZZ_CHECK(valid_node_id(node) && f.id == (from_server ? 0x580u : 0x600u) + node && f.dlc == 8);
+  FUZZ_CHECK(static_cast<int>(m.kind) <= static_cast<int>(SdoSegmentedKind::upload_segment));
+  FUZZ_CHECK(from_server_kind(m.kind) == from_server);
+  FUZZ_CHECK(m.count <= 7 && (segment(m.kind) || m.count == 0));
+  FUZZ_CHECK(initiate(m.kind) || (m.index == 0 && m.subindex == 0 && !m.size_indicated && m.size == 0));
+  FUZZ_CHECK(m.size_indicated || m.size == 0);
+  FUZZ_CHECK(!initiate(m.kind) || !m.toggle);
+  FUZZ_CHECK(segment(m.kind) || !m.last);
+  // Decode then encode: the bytes the decoder reads are reproduced, the rest is 0.
+  const CanFrame e = encode_sdo_segmented(m, node);
+  FUZZ_CHECK(e.id == f.id && e.dlc == 8 && !e.rtr);
+  FUZZ_CHECK(e.data[0] == f.data[0]);  // every bit of the command byte is a field or a reserved 0
+  for (std::size_t k = 1; k < 8; ++k) {
+    bool read = false;
+    if (initiate(m.kind)) read = k <= 3 || m.size_indicated;
+    if (segment(m.kind)) read = k <= m.count;
+    FUZZ_CHECK(read ? e.data[k] == f.data[k] : e.data[k] == 0);
+  }
+  SdoSegmented m3;
+  std::uint8_t node3 = 0;
+  FUZZ_CHECK(decode_sdo_segmented(e, from_server, m3, node3) && same(m3, m) && node3 == node);
+  return 1;
+}
+
 // Encode then decode, from fields taken from the record.
 void check_encoders(const fuzz::Record& r) {
   const auto& d = r.frame.data;
@@ -225,6 +278,25 @@ void check_encoders(const fuzz::Record& r) {
   std::uint8_t got_node = 0;
   FUZZ_CHECK(decode_sdo(encode_sdo(m, node, server), server, got, got_node) && same(got, want) && got_node == node);
 
+  SdoSegmented g;
+  g.kind = static_cast<SdoSegmentedKind>(r.ctl % 6);
+  if (initiate(g.kind)) {
+    g.index = m.index;
+    g.subindex = m.subindex;
+    g.size_indicated = (d[0] & 1) != 0;
+    g.size = g.size_indicated ? m.value : 0;
+  } else {
+    g.toggle = (d[0] & 2) != 0;
+  }
+  if (segment(g.kind)) {
+    g.last = (d[0] & 4) != 0;
+    g.count = static_cast<std::uint8_t>(d[1] % 8);
+    for (int i = 0; i < g.count; ++i) g.data[i] = d[static_cast<std::size_t>(1 + i)];
+  }
+  SdoSegmented g2;
+  FUZZ_CHECK(decode_sdo_segmented(encode_sdo_segmented(g, node), from_server_kind(g.kind), g2, got_node) &&
+             same(g2, g) && got_node == node);
+
   // get_le / put_le
   CanFrame f;
   put_le(f, 2, 4, m.value);
@@ -239,7 +311,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const fuzz::Record r = fuzz::record_at(data, i);
     const CanFrame& f = r.frame;
     const int accepted = decode_nmt_checked(f) + decode_sync_checked(f) + decode_heartbeat_checked(f) +
-                         decode_emcy_checked(f) + decode_sdo_checked(f, true) + decode_sdo_checked(f, false);
+                         decode_emcy_checked(f) + decode_sdo_checked(f, true) + decode_sdo_checked(f, false) +
+                         decode_sdo_segmented_checked(f, true) + decode_sdo_segmented_checked(f, false);
     FUZZ_CHECK(accepted <= 1);
     check_encoders(r);
   }

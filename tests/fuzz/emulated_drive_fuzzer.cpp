@@ -30,7 +30,9 @@
 //    the request's multiplexer; an abort code is one of CiA 301 table 22; a
 //    download that is confirmed left exactly the written value (masked to the
 //    object's type) in the dictionary; an upload returns the dictionary's value
-//    with the object's size;
+//    with the object's size; a string's upload is expedited (its 1..4 bytes)
+//    or segmented with its length indicated; answers of segmented transfers
+//    decode as the client would read them (decode_sdo_segmented);
 //  - an RPDO of the wrong length raises EMCY 0x8210.
 #include <cmath>
 #include <cstddef>
@@ -69,6 +71,8 @@ enum class Context { power_on, poll, frame, sync };
 struct Sent {
   int sdo_replies = 0;
   co::SdoMessage reply{};
+  bool segmented_reply = false;  // the reply is a frame of a segmented transfer (`segment`)
+  co::SdoSegmented segment{};
   bool emcy_pdo_length = false;
 };
 
@@ -126,9 +130,17 @@ void drain(sim::VirtualCanBus::Endpoint& tap, const sim::EmulatedDrive& d, Conte
       co::SdoMessage m;
       std::uint8_t n = 0;
       FUZZ_CHECK(ctx == Context::frame);
+      ++sent.sdo_replies;
+      co::SdoSegmented g;
+      if (co::decode_sdo_segmented(f, true, g, n)) {
+        FUZZ_CHECK(n == node);
+        sent.segmented_reply = true;
+        sent.segment = g;
+        continue;
+      }
       FUZZ_CHECK(co::decode_sdo(f, true, m, n) && n == node);
       FUZZ_CHECK(m.kind != co::SdoKind::abort || known_abort(m.value));
-      ++sent.sdo_replies;
+      sent.segmented_reply = false;
       sent.reply = m;
       continue;
     }
@@ -278,13 +290,35 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const bool answers = (nmt_before == co::NmtState::pre_operational || nmt_before == co::NmtState::operational) &&
                          !(decoded && req.kind == co::SdoKind::abort);
     FUZZ_CHECK(s.sdo_replies == (answers ? 1 : 0));
-    if (!answers || !decoded) continue;
+    if (!answers || !decoded) continue;  // segments and segmented initiates: their answers were decoded above
+    const sim::ObjectEntry* e = entry(d, req.index, req.subindex);
+    if (s.segmented_reply) {  // a string's upload: segmented, its length indicated
+      FUZZ_CHECK(req.kind == co::SdoKind::upload_request && e != nullptr && e->type == co::DataType::visible_string);
+      const co::SdoSegmented& g = s.segment;
+      FUZZ_CHECK(g.kind == co::SdoSegmentedKind::upload_initiate_response && g.index == req.index &&
+                 g.subindex == req.subindex && g.size_indicated && g.size == object(d, req.index, req.subindex));
+      FUZZ_CHECK(g.size == 0 || g.size > 4);
+      continue;
+    }
     const co::SdoMessage& rep = s.reply;
     FUZZ_CHECK(rep.index == req.index && rep.subindex == req.subindex);
     if (rep.kind == co::SdoKind::abort) continue;
-    const sim::ObjectEntry* e = entry(d, req.index, req.subindex);
     FUZZ_CHECK(e != nullptr);
     const std::uint32_t now_value = object(d, req.index, req.subindex);
+    if (e->type == co::DataType::visible_string) {  // expedited: the 1..4 bytes of the string
+      char text[sim::kMaxTextBytes] = {};
+      const int length = d.read_text(req.index, req.subindex, text, sizeof text);
+      FUZZ_CHECK(length >= 0 && static_cast<std::uint32_t>(length) == now_value);
+      std::uint32_t le = 0;
+      for (int k = length < 4 ? length : 4; k-- > 0;) le = le << 8 | static_cast<std::uint8_t>(text[k]);
+      if (req.kind == co::SdoKind::download_request) {
+        FUZZ_CHECK(rep.kind == co::SdoKind::download_response);
+        FUZZ_CHECK(now_value == (req.size == 0 ? 4u : req.size) && le == req.value);
+      } else {
+        FUZZ_CHECK(rep.kind == co::SdoKind::upload_response && rep.size == now_value && rep.value == le);
+      }
+      continue;
+    }
     if (req.kind == co::SdoKind::download_request) {
       FUZZ_CHECK(rep.kind == co::SdoKind::download_response);
       FUZZ_CHECK(now_value == (req.value & type_mask(e->type)));

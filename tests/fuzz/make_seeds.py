@@ -70,6 +70,38 @@ def sdo_abort(cob, index, sub, code, **kw):
     return rec(cob, bytes([0x80]) + le(index, 2) + bytes([sub]) + le(code, 4), **kw)
 
 
+# Segmented transfers (CiA 301 7.2.4.3.5-.9): initiate with e = 0, s = 1 and the size; segments
+# with the toggle bit t (bit 4), n = bytes without data (bits 3..1), c = last (bit 0).
+def sdo_upload_initiate_segmented(node, index, sub, size, **kw):
+    return rec(0x580 + node, bytes([0x41]) + le(index, 2) + bytes([sub]) + le(size, 4), **kw)
+
+
+def sdo_download_initiate_segmented(node, index, sub, size, **kw):
+    return rec(0x600 + node, bytes([0x21]) + le(index, 2) + bytes([sub]) + le(size, 4), **kw)
+
+
+def sdo_segment(cob, toggle, chunk, last, cs=0, **kw):
+    """A segment with data: cs 0 (download segment on 0x600 + node, upload segment on 0x580 + node)."""
+    chunk = bytes(chunk)
+    cmd = cs << 5 | (0x10 if toggle else 0) | (7 - len(chunk)) << 1 | (1 if last else 0)
+    return rec(cob, bytes([cmd]) + chunk.ljust(7, b"\0"), **kw)
+
+
+def sdo_upload_segment_request(node, toggle, **kw):
+    return rec(0x600 + node, bytes([0x60 | (0x10 if toggle else 0)]) + b"\0" * 7, **kw)
+
+
+def sdo_download_segment_response(node, toggle, **kw):
+    return rec(0x580 + node, bytes([0x20 | (0x10 if toggle else 0)]) + b"\0" * 7, **kw)
+
+
+def chunks(text):
+    return [text[i:i + 7] for i in range(0, len(text), 7)] or [b""]
+
+
+DEVICE_NAME = b"OSFTDE drive"  # the emulated drive's 0x1008 (sim/emulated_drive.hpp): 12 bytes, 2 segments
+
+
 # ---- CiA 402 words and the firmware's PDOs --------------------------------
 SW = {  # statuswords as the emulated drive reports them (voltage enabled, remote, ...)
     "not_ready": 0x0200, "switch_on_disabled": 0x0240, "ready": 0x0231, "switched_on": 0x0233,
@@ -104,9 +136,11 @@ TPDO2 = [entry(0x606C, 0, 32)]
 
 def bring_up_steps(lean, rated_mNm, node=1, counts=1 << 17, max_torque=3000, master_node=0x7F, period_ms=1):
     """The master's SDO steps (hal/src/canopen/master.cpp build_steps) for drive `node`, as
-    (write, index, sub, size, value); for a read, value is what a good drive returns."""
+    (write, index, sub, size, value); for a read, value is what a good drive returns (bytes: a
+    string, uploaded in segments)."""
     steps = [
-        (False, 0x1000, 0, 4, 0x00020192), (False, 0x6502, 0, 4, 1 << 9), (False, 0x6076, 0, 4, rated_mNm),
+        (False, 0x1000, 0, 4, 0x00020192), (False, 0x1008, 0, len(DEVICE_NAME), DEVICE_NAME),
+        (False, 0x6502, 0, 4, 1 << 9), (False, 0x6076, 0, 4, rated_mNm),
         (False, 0x608F, 1, 4, counts), (True, 0x6072, 0, 2, max_torque), (True, 0x6060, 0, 1, 10),
         (True, 0x60C2, 1, 1, period_ms), (True, 0x60C2, 2, 1, 0xFD), (True, 0x6007, 0, 2, 3),
         (True, 0x605A, 0, 2, 2), (True, 0x1017, 0, 2, 50), (True, 0x1016, 1, 4, master_node << 16 | 250),
@@ -155,6 +189,16 @@ def master_session(lean=True, two_buses=False, cycles=12, quick_stop_at=0, disab
         out += [heartbeat(n, 0x00) for n in group] + [end_of_batch()]
     steps = [bring_up_steps(lean, rated[i], node=i + 1, max_torque=max_torque[i]) for i in range(3)]
     for k in range(len(steps[0])):
+        w, index, sub, size, value = steps[0][k]
+        if isinstance(value, bytes):  # a string: the segmented answer, then each segment, a batch each
+            parts = chunks(value)
+            batches = [[sdo_upload_initiate_segmented(n, index, sub, size) for n in range(1, 4)]]
+            batches += [[sdo_segment(0x580 + n, i % 2, c, i == len(parts) - 1) for n in range(1, 4)]
+                        for i, c in enumerate(parts)]
+            for b in batches:
+                for group in buses:
+                    out += [b[n - 1] for n in group] + [end_of_batch()]
+            continue
         for group in buses:
             for n in group:
                 w, index, sub, size, value = steps[n - 1][k]
@@ -200,6 +244,19 @@ def master_seeds():
         "wrong_device_type": master_config() + heartbeat(1, 0) + heartbeat(2, 0) + heartbeat(3, 0) + end_of_batch()
         + sdo_upload_response(1, 0x1000, 0, 0x00010191, 4) + end_of_batch(),
         "bus_off": master_config() + rec(0, dlc=0, ctl=2) + heartbeat(1, 0) + rec(0, dlc=0, ctl=3) + end_of_batch(),
+        # 0x1008: drive 2 has none (abort 0x06020000: taken), drives 1 and 3 start the upload and fall
+        # silent (the master's timeout: abort 0x05040000).
+        "device_name_missing_then_stalled": master_config() + heartbeat(1, 0) + heartbeat(2, 0) + heartbeat(3, 0)
+        + end_of_batch() + b"".join(sdo_upload_response(n, 0x1000, 0, 0x00020192, 4) for n in (1, 2, 3))
+        + end_of_batch() + sdo_upload_initiate_segmented(1, 0x1008, 0, 12)
+        + sdo_abort(0x582, 0x1008, 0, 0x06020000) + sdo_upload_initiate_segmented(3, 0x1008, 0, 12) + end_of_batch()
+        + sdo_upload_response(2, 0x6502, 0, 1 << 9, 4) + end_of_batch()
+        + b"".join(rec(0, dlc=0, ctl=TIMEOUT | (3 << 2)) for _ in range(5)),
+        # 0x1008 of drive 1 with the toggle bit set in its first segment: aborted 0x05030000.
+        "device_name_toggle_error": master_config() + heartbeat(1, 0) + heartbeat(2, 0) + heartbeat(3, 0)
+        + end_of_batch() + b"".join(sdo_upload_response(n, 0x1000, 0, 0x00020192, 4) for n in (1, 2, 3))
+        + end_of_batch() + b"".join(sdo_upload_initiate_segmented(n, 0x1008, 0, 12) for n in (1, 2, 3))
+        + end_of_batch() + sdo_segment(0x581, 1, DEVICE_NAME[:7], False) + end_of_batch(),
     }
 
 
@@ -212,6 +269,8 @@ def drive_session(lean=False, cycles=12, torque=200):
     out = [nmt(0x82, 0)]  # reset communication: boot-up
     for w, index, sub, size, value in bring_up_steps(lean, 100):
         out.append(sdo_download_request(1, index, sub, value, size) if w else sdo_upload_request(1, index, sub))
+        if isinstance(value, bytes):
+            out += [sdo_upload_segment_request(1, i % 2) for i in range(len(chunks(value)))]
     out.append(nmt(0x01, 1))  # start
     words = [CW["shutdown"], CW["switch_on"]] + [CW["enable_operation"]] * (cycles - 2)
     for c, cw in enumerate(words):
@@ -248,6 +307,20 @@ def drive_seeds():
         rec(0x601, bytes([0x40, 0x00, 0x10]), dlc=3),    # short: command invalid
         sdo_abort(0x601, 0x1000, 0, 0x08000000),         # the client aborts: no answer
         sdo_download_request(1, 0x1600, 1, entry(0x6040, 0, 16), 4),  # mapping while enabled: device state
+    ])
+    label = b"shoulder1"  # 9 bytes into 0x2001: two segments, the last with n = 5
+    seeds["segmented_transfers"] = b"".join([
+        sdo_upload_request(1, 0x1008, 0), sdo_upload_segment_request(1, 0), sdo_upload_segment_request(1, 1),
+        sdo_upload_request(1, 0x1009, 0), sdo_upload_segment_request(1, 0), sdo_upload_segment_request(1, 0),  # toggle
+        sdo_download_initiate_segmented(1, 0x2001, 0, len(label)),
+        sdo_segment(0x601, 0, label[:7], False), sdo_segment(0x601, 1, label[7:], True),
+        sdo_upload_request(1, 0x2001, 0), sdo_upload_segment_request(1, 0), sdo_upload_segment_request(1, 1),
+        sdo_download_request(1, 0x2001, 0, 0x636261, 3), sdo_upload_request(1, 0x2001, 0),  # 3 bytes: expedited
+        sdo_download_initiate_segmented(1, 0x2001, 0, 40),  # too long
+        sdo_download_initiate_segmented(1, 0x6072, 0, 2), sdo_segment(0x601, 0, le(1500, 2), True),
+        sdo_download_initiate_segmented(1, 0x2001, 0, 9), sdo_segment(0x601, 0, label[:7], False),
+        sdo_abort(0x601, 0x2001, 0, 0x05040000), sdo_segment(0x601, 1, label[7:], True),  # after the client's abort
+        sdo_upload_segment_request(1, 0),  # no transfer open
     ])
     seeds["remap_rpdo_and_tpdo"] = b"".join([
         sdo_download_request(1, 0x1400, 1, 0x80000201, 4), sdo_download_request(1, 0x1600, 0, 0, 1),
@@ -289,6 +362,15 @@ def protocol_seeds():
         "sdo_abort": sdo_abort(0x581, 0x2000, 0, 0x06020000) + sdo_abort(0x601, 0x6040, 0, 0x05040000),
         "sdo_not_expedited": rec(0x601, bytes([0x21, 0x00, 0x10, 0x00, 8, 0, 0, 0]))
         + rec(0x581, bytes([0x41, 0x08, 0x10, 0x00, 20, 0, 0, 0])) + rec(0x601, bytes([0xC6, 0, 0x10, 0, 0, 0, 0, 0])),
+        # CiA 301 segmented upload of 0x1008 ("OSFTDE drive") and download of 9 bytes to 0x2001 of node 5.
+        "sdo_segmented": sdo_upload_request(5, 0x1008, 0) + sdo_upload_initiate_segmented(5, 0x1008, 0, 12)
+        + sdo_upload_segment_request(5, 0) + sdo_segment(0x585, 0, DEVICE_NAME[:7], False)
+        + sdo_upload_segment_request(5, 1) + sdo_segment(0x585, 1, DEVICE_NAME[7:], True)
+        + sdo_download_initiate_segmented(5, 0x2001, 0, 9) + sdo_download_response(5, 0x2001, 0)
+        + sdo_segment(0x605, 0, b"shoulde", False) + sdo_download_segment_response(5, 0)
+        + sdo_segment(0x605, 1, b"r1", True) + sdo_download_segment_response(5, 1)
+        + rec(0x581, bytes([0x41, 0x08, 0x10, 0x00, 0, 0, 0, 0])) + rec(0x581, bytes([0x0F]) + bytes(7))
+        + rec(0x581, bytes([0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0])) + rec(0x605, bytes([0x6F]) + bytes(7)),
         "short_long_rtr": rec(0x605, bytes([0x40, 0x00, 0x10]), dlc=3) + rec(0x081, bytes(8), dlc=12)
         + rec(0x701, b"\x05", rtr=True) + rec(0x000, b"\x01\x00", dlc=255),
     }

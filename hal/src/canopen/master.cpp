@@ -34,6 +34,7 @@ const char* to_string(StepCheck c) {
     case StepCheck::joint_max_torque: return "joint_max_torque";
     case StepCheck::plus_node_id: return "plus_node_id";
     case StepCheck::mode_display: return "mode_display";
+    case StepCheck::device_name: return "device_name";
   }
   return "?";
 }
@@ -144,6 +145,7 @@ void CanOpenMaster::build_steps() {
     steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check};
   };
   add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, StepCheck::equal);
+  add(false, od::device_name, 0, 0, 0, StepCheck::device_name);  // for the diagnostics; optional
   add(false, od::supported_drive_modes, 0, 4, kSupportsCst, StepCheck::all_bits_set);
   add(false, od::rated_torque, 0, 4, 0, StepCheck::rated_torque);
   add(false, od::encoder_increments, 1, 4, 0, StepCheck::encoder);
@@ -200,13 +202,21 @@ void CanOpenMaster::issue_sdo(int d, TimeNs now) {
   SdoStep s = steps_[static_cast<std::size_t>(step_[i])];
   if (s.check == StepCheck::joint_max_torque) s.value = c.max_torque_per_mille;
   if (s.check == StepCheck::plus_node_id) s.value += c.node;
-  SdoMessage m;
-  m.kind = s.write ? SdoKind::download_request : SdoKind::upload_request;
-  m.index = s.index;
-  m.subindex = s.sub;
-  m.size = s.write ? s.size : 0;
-  m.value = s.value;
-  if (!send(c.bus, encode_sdo(m, c.node), now + config_.sdo_timeout)) {
+  SdoClient& client = sdo_[i];
+  std::uint8_t* value = sdo_value_[i].data();
+  CanFrame f;
+  if (s.write) {
+    for (std::size_t k = 0; k < 4; ++k) value[k] = static_cast<std::uint8_t>(s.value >> (8 * k));
+    f = client.start_download(c.node, s.index, s.sub, value, s.size);
+  } else if (s.check == StepCheck::device_name) {
+    DriveView& v = views_[i];
+    for (char& ch : v.device_name) ch = '\0';
+    f = client.start_upload(c.node, s.index, s.sub, reinterpret_cast<std::uint8_t*>(v.device_name), kSdoMaxTransfer,
+                            /*truncate=*/true);
+  } else {
+    f = client.start_upload(c.node, s.index, s.sub, value, 4);
+  }
+  if (!send(c.bus, f, now + config_.sdo_timeout)) {
     fail(MasterError::send_failed, d, "SDO request not sent");
     return;
   }
@@ -254,6 +264,10 @@ BringUp CanOpenMaster::bring_up(TimeNs) {
       // Started: the checks after the drive's first TPDO (its first SYNC cycle in operational).
       if (starting && !sdo_pending_[i] && started_[i]) issue_sdo(d, t1);
       if (sdo_pending_[i] && t1 > sdo_deadline_[i]) {
+        // CiA 301: the client ends a transfer it gives up on with an abort
+        // (0x05040000 SDO protocol timed out), so the server closes it too.
+        const JointChannel& c = config_.channel[i];
+        send(c.bus, sdo_[i].abort(sdo_abort::timeout), t1 + config_.period);
         char what[64];
         std::snprintf(what, sizeof what, "no SDO answer for 0x%04X:%02X",
                       steps_[static_cast<std::size_t>(step_[i])].index, steps_[static_cast<std::size_t>(step_[i])].sub);
@@ -314,8 +328,9 @@ void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
     return;
   }
   SdoMessage m;
-  if (decode_sdo(f, true, m, node)) {
-    on_sdo_response(m, bus, node);
+  SdoSegmented g;
+  if (decode_sdo(f, true, m, node) || decode_sdo_segmented(f, true, g, node)) {
+    on_sdo_response(f, bus, node);
     return;
   }
   count_undecoded(f);
@@ -383,8 +398,9 @@ void CanOpenMaster::on_emcy(const Emergency& e, int bus) {
   }
 }
 
-// The answer to the drive's pending bring-up step: checked, then the next step.
-void CanOpenMaster::on_sdo_response(const SdoMessage& m, int bus, std::uint8_t node) {
+// An answer on the drive's SDO channel, for its pending bring-up step: the
+// next request of the transfer, or its end (checked, then the next step).
+void CanOpenMaster::on_sdo_response(const CanFrame& f, int bus, std::uint8_t node) {
   const int d = drive_of(bus, node);
   if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
     ++stats_.unexpected_frames;
@@ -396,56 +412,88 @@ void CanOpenMaster::on_sdo_response(const SdoMessage& m, int bus, std::uint8_t n
     return;
   }
   const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
-  if (m.index != s.index || m.subindex != s.sub) {
-    ++stats_.unexpected_frames;
-    return;
+  const JointChannel& c = config_.channel[i];
+  SdoClient& client = sdo_[i];
+  CanFrame reply;
+  char what[96];
+  std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
+  switch (client.on_frame(f, reply)) {
+    case SdoClient::Event::ignored:  // another object's answer
+      ++stats_.unexpected_frames;
+      return;
+    case SdoClient::Event::malformed:
+      ++stats_.malformed_frames;
+      return;
+    case SdoClient::Event::send:  // the next segment (request): the timeout starts again
+      if (!send(c.bus, reply, now() + config_.sdo_timeout)) {
+        fail(MasterError::send_failed, d, "SDO request not sent");
+        return;
+      }
+      sdo_deadline_[i] = now() + config_.sdo_timeout;
+      return;
+    case SdoClient::Event::server_abort:
+      if (s.check == StepCheck::device_name) {  // no 0x1008: optional
+        views_[i].device_name[0] = '\0';
+        step_done(d);
+        return;
+      }
+      fail(MasterError::sdo_abort, d, what, client.abort_code());
+      return;
+    case SdoClient::Event::client_abort:  // the drive broke the protocol (toggle bit, size): the abort goes out
+      send(c.bus, reply, now() + config_.period);
+      std::snprintf(what, sizeof what, "%s 0x%04X:%02X, aborted by the master", s.write ? "write" : "read", s.index,
+                    s.sub);
+      fail(MasterError::sdo_abort, d, what, client.abort_code());
+      return;
+    case SdoClient::Event::done:
+      break;
   }
-  if (m.kind == SdoKind::abort) {
-    char what[96];
-    std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
-    fail(MasterError::sdo_abort, d, what, m.value);
-    return;
+  if (s.check == StepCheck::device_name) {
+    views_[i].device_name[client.stored()] = '\0';  // a name longer than the buffer is cut
+  } else if (!s.write) {
+    if (!check_read(d, s, client.value(), client.segmented() ? client.received() : client.size_indicated())) return;
   }
-  if (m.kind != (s.write ? SdoKind::download_response : SdoKind::upload_response)) {
-    ++stats_.malformed_frames;
-    return;
-  }
-  if (!s.write && !check_read(d, s, m)) return;
+  step_done(d);
+}
+
+void CanOpenMaster::step_done(int d) {
+  const auto i = static_cast<std::size_t>(d);
   sdo_pending_[i] = false;
   // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
   ++step_[i];
   if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
 }
 
-bool CanOpenMaster::check_read(int d, const SdoStep& s, const SdoMessage& m) {
+bool CanOpenMaster::check_read(int d, const SdoStep& s, std::uint32_t value, std::size_t size) {
   const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
   bool ok = true;
   std::uint32_t expected = s.value;
   switch (s.check) {
-    case StepCheck::equal: ok = m.value == s.value; break;
-    case StepCheck::all_bits_set: ok = (m.value & s.value) == s.value; break;
+    case StepCheck::equal: ok = value == s.value; break;
+    case StepCheck::all_bits_set: ok = (value & s.value) == s.value; break;
     case StepCheck::rated_torque:
-      ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
+      ok = value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
       break;
-    case StepCheck::encoder: ok = m.value == (expected = c.counts_per_turn); break;
+    case StepCheck::encoder: ok = value == (expected = c.counts_per_turn); break;
     case StepCheck::mode_display:  // INTEGER8: one byte, or no size indicated
-      ok = (m.size == 0 || m.size == 1) && as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
+      ok = (size == 0 || size == 1) && as_signed(value, 8) == static_cast<std::int8_t>(s.value);
       break;
     case StepCheck::none:
     case StepCheck::joint_max_torque:
     case StepCheck::plus_node_id:
+    case StepCheck::device_name:
       break;
   }
   if (ok) return true;
   char what[96];
   if (s.check == StepCheck::mode_display) {
     std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
-                  s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
+                  s.index, s.sub, static_cast<int>(as_signed(value, 8)), static_cast<int>(s.value));
     fail(MasterError::mismatch, d, what);
     return false;
   }
   std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
-                static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
+                static_cast<unsigned>(value), static_cast<unsigned>(expected));
   const bool identity = s.check == StepCheck::equal || s.check == StepCheck::all_bits_set;
   fail(identity ? MasterError::wrong_device : MasterError::mismatch, d, what);
   return false;

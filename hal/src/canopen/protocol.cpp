@@ -190,11 +190,85 @@ bool decode_sdo(const CanFrame& f, bool from_server, SdoMessage& out, std::uint8
   return true;
 }
 
+// Segmented transfers (CiA 301 7.2.4.3.5-.9): ccs 1 / scs 2 with e = 0 (bit 4
+// x and bits 3..2 n reserved: 0), ccs 0 / scs 0 segments (t, n, c), ccs 3 /
+// scs 1 segment requests and confirmations (bits 3..0 reserved: 0).
+namespace {
+constexpr std::uint8_t kCcsDownloadSegment = 0, kCcsUploadSegment = 3, kScsUploadSegment = 0, kScsDownloadSegment = 1;
+constexpr std::uint8_t kToggle = 0x10, kLast = 0x01;
+}  // namespace
+
+CanFrame encode_sdo_segmented(const SdoSegmented& m, std::uint8_t node) {
+  CanFrame f;
+  const bool from_server = m.kind == SdoSegmentedKind::upload_initiate_response ||
+                           m.kind == SdoSegmentedKind::download_segment_response ||
+                           m.kind == SdoSegmentedKind::upload_segment;
+  f.id = cob_id(from_server ? Function::sdo_tx : Function::sdo_rx, node);
+  f.dlc = 8;
+  const std::uint8_t t = m.toggle ? kToggle : 0;
+  const std::uint8_t count = m.count > 7 ? 7 : m.count;
+  switch (m.kind) {
+    case SdoSegmentedKind::download_initiate:
+    case SdoSegmentedKind::upload_initiate_response:
+      f.data[0] = static_cast<std::uint8_t>(
+          ((m.kind == SdoSegmentedKind::download_initiate ? kCcsDownload : kScsUpload) << 5) | (m.size_indicated ? 1 : 0));
+      put_le(f, 1, 2, m.index);
+      f.data[3] = m.subindex;
+      if (m.size_indicated) put_le(f, 4, 4, m.size);
+      break;
+    case SdoSegmentedKind::download_segment:
+    case SdoSegmentedKind::upload_segment:
+      f.data[0] = static_cast<std::uint8_t>(
+          ((m.kind == SdoSegmentedKind::download_segment ? kCcsDownloadSegment : kScsUploadSegment) << 5) | t |
+          ((7 - count) << 1) | (m.last ? kLast : 0));
+      for (int i = 0; i < count; ++i) f.data[static_cast<std::size_t>(1 + i)] = m.data[i];
+      break;
+    case SdoSegmentedKind::download_segment_response:
+      f.data[0] = static_cast<std::uint8_t>((kScsDownloadSegment << 5) | t);
+      break;
+    case SdoSegmentedKind::upload_segment_request:
+      f.data[0] = static_cast<std::uint8_t>((kCcsUploadSegment << 5) | t);
+      break;
+  }
+  return f;
+}
+
+bool decode_sdo_segmented(const CanFrame& f, bool from_server, SdoSegmented& out, std::uint8_t& node) {
+  node = node_of(from_server ? Function::sdo_tx : Function::sdo_rx, f.id);
+  if (node == 0 || f.dlc != 8 || f.rtr) return false;
+  const std::uint8_t cmd = f.data[0];
+  const std::uint8_t cs = cmd >> 5;
+  SdoSegmented m;
+  m.toggle = (cmd & kToggle) != 0;
+  if ((!from_server && cs == kCcsDownload) || (from_server && cs == kScsUpload)) {
+    if ((cmd & 0x1E) != 0) return false;  // e = 1 (expedited: decode_sdo), or x / n set
+    m.kind = from_server ? SdoSegmentedKind::upload_initiate_response : SdoSegmentedKind::download_initiate;
+    m.toggle = false;
+    m.index = static_cast<std::uint16_t>(get_le(f, 1, 2));
+    m.subindex = f.data[3];
+    m.size_indicated = (cmd & 0x01) != 0;
+    m.size = m.size_indicated ? get_le(f, 4, 4) : 0;
+  } else if ((!from_server && cs == kCcsDownloadSegment) || (from_server && cs == kScsUploadSegment)) {
+    m.kind = from_server ? SdoSegmentedKind::upload_segment : SdoSegmentedKind::download_segment;
+    m.count = static_cast<std::uint8_t>(7 - ((cmd >> 1) & 0x07));
+    m.last = (cmd & kLast) != 0;
+    for (int i = 0; i < m.count; ++i) m.data[i] = f.data[static_cast<std::size_t>(1 + i)];
+  } else if ((!from_server && cs == kCcsUploadSegment) || (from_server && cs == kScsDownloadSegment)) {
+    if ((cmd & 0x0F) != 0) return false;  // reserved
+    m.kind = from_server ? SdoSegmentedKind::download_segment_response : SdoSegmentedKind::upload_segment_request;
+  } else {
+    return false;
+  }
+  out = m;
+  return true;
+}
+
 const char* sdo_abort_text(std::uint32_t code) {
   switch (code) {
     case sdo_abort::toggle_bit: return "toggle bit not alternated";
     case sdo_abort::timeout: return "SDO protocol timed out";
     case sdo_abort::command_invalid: return "client/server command specifier not valid or unknown";
+    case sdo_abort::out_of_memory: return "out of memory";
     case sdo_abort::unsupported_access: return "unsupported access to an object";
     case sdo_abort::write_only: return "attempt to read a write only object";
     case sdo_abort::read_only: return "attempt to write a read only object";
@@ -202,6 +276,8 @@ const char* sdo_abort_text(std::uint32_t code) {
     case sdo_abort::not_mappable: return "object cannot be mapped to the PDO";
     case sdo_abort::pdo_too_long: return "number and length of mapped objects exceed PDO length";
     case sdo_abort::length_mismatch: return "data type does not match, length of service parameter does not match";
+    case sdo_abort::length_too_high: return "data type does not match, length of service parameter too high";
+    case sdo_abort::length_too_low: return "data type does not match, length of service parameter too low";
     case sdo_abort::no_subindex: return "sub-index does not exist";
     case sdo_abort::value_range: return "invalid value for parameter";
     case sdo_abort::value_too_high: return "value of parameter written too high";

@@ -11,9 +11,14 @@
 //    (0x1000-0x1FFF to defaults), each followed by a boot-up message. SDO in
 //    pre-operational and operational, PDOs in operational only, EMCY in
 //    pre-operational and operational, in stopped only NMT and the heartbeat.
-//  - Expedited SDO server with the abort codes of CiA 301 table 22; PDO
-//    mapping by the CiA 301 procedure (7.5.2.35/36); PDOs packed and unpacked
-//    by the configured mapping.
+//  - SDO server with the abort codes of CiA 301 table 22: expedited transfers,
+//    and segmented ones (CiA 301 7.2.4.3.5-.9, written here from the
+//    standard's frame layouts, not with the master's client codec) for the
+//    strings 0x1008-0x100A and 0x2001 and for any object a client chooses to
+//    download in segments; a toggle bit that did not alternate is aborted
+//    (0x05030000); block transfers are not (0x05040001). PDO mapping by the
+//    CiA 301 procedure (7.5.2.35/36); PDOs packed and unpacked by the
+//    configured mapping.
 //  - CiA 402 state machine (transition numbers of CiA 402-2 fig. 8), cyclic
 //    synchronous torque (0x6060 = 10), quick stop per 0x605A, the abort
 //    connection reaction 0x6007 on a heartbeat or RPDO timeout.
@@ -42,8 +47,8 @@
 
 namespace osftde::sim {
 
-// EDS AccessType of an object.
-enum class Access : std::uint8_t { ro, wo, rw };
+// EDS AccessType of an object (const: read only, and never changes).
+enum class Access : std::uint8_t { ro, wo, rw, constant };
 const char* to_string(Access a);
 
 // Where an object's default value comes from (the EDS writes the first two
@@ -60,15 +65,29 @@ struct ObjectEntry {
   hal::canopen::DataType type = hal::canopen::DataType::unsigned8;
   Access access = Access::ro;
   bool pdo_mappable = false;
-  std::uint32_t value = 0;          // raw bits, size_of(type) bytes (INTEGER16 -1 is 0xFFFF)
-  std::uint32_t default_value = 0;  // resolved for this drive (node id, joint map applied)
+  std::uint32_t value = 0;          // raw bits, size_of(type) bytes (INTEGER16 -1 is 0xFFFF); a string: its length
+  std::uint32_t default_value = 0;  // resolved for this drive (node id, joint map applied); a string: its length
   DefaultFrom default_from = DefaultFrom::fixed;
   const char* name = "";            // the EDS ParameterName
+  const char* text = nullptr;       // a VISIBLE_STRING's default (the EDS DefaultValue); nullptr otherwise
 };
+
+// The longest string object of the emulated drive [bytes]: what a segmented
+// download to it may carry (longer: abort 0x06070012).
+constexpr std::size_t kMaxTextBytes = 32;
+constexpr int kTextObjects = 4;  // 0x1008, 0x1009, 0x100A, 0x2001
 
 // 0x2000, manufacturer specific, write only: writing an error code raises
 // that fault now (as inject_fault()). For HIL tests over SDO (cansend).
 constexpr std::uint16_t kFaultInjectionObject = 0x2000;
+// 0x2001, manufacturer specific, VISIBLE_STRING rw: a label the integrator
+// gives the joint (at most kMaxTextBytes), written and read back by SDO.
+constexpr std::uint16_t kJointLabelObject = 0x2001;
+// The drive's 0x1008 manufacturer device name (12 characters: uploaded in
+// two segments), 0x1009 hardware version, 0x100A software version.
+constexpr const char* kDeviceName = "OSFTDE drive";
+constexpr const char* kHardwareVersion = "emulated";
+constexpr const char* kSoftwareVersion = "osftde-sim 1";
 // CiA 301 EMCY 0x8140: recovered from bus off.
 constexpr std::uint16_t kEmcyRecoveredFromBusOff = 0x8140;
 
@@ -190,7 +209,10 @@ class EmulatedDrive {
   // the EDS describes).
   static const ObjectEntry* object_table(std::size_t& count);
   // Direct read for tests and diagnostics (no SDO); false if no such entry.
+  // A string object's value is its length.
   bool read_object(std::uint16_t index, std::uint8_t subindex, std::uint32_t& value) const;
+  // A string object's bytes (at most `capacity`); its length, or -1 if index:sub is no string.
+  int read_text(std::uint16_t index, std::uint8_t subindex, char* out, std::size_t capacity) const;
 
   // ---- Fault injection
   // A fault now: EMCY with `error_code` (if the NMT state allows EMCY), fault
@@ -218,7 +240,7 @@ class EmulatedDrive {
   bool silent() const { return silent_; }
   bool bus_off() const { return bus_off_; }
 
-  static constexpr std::size_t kObjectCount = 65;
+  static constexpr std::size_t kObjectCount = 69;
 
  private:
   struct PdoRuntime {
@@ -240,6 +262,14 @@ class EmulatedDrive {
   std::uint32_t check_mapping_entry(bool rpdo, std::uint32_t entry) const;
   std::uint32_t sdo_upload(std::uint16_t index, std::uint8_t sub, std::uint32_t& value, std::uint8_t& size) const;
   std::uint32_t sdo_download(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size);
+  // Segmented transfers: the initiate of an upload of a string, a segmented
+  // download's initiate, the segments of either; the replies sent from here.
+  bool sdo_upload_string(std::uint16_t index, std::uint8_t sub);
+  void sdo_segmented(const hal::CanFrame& f);
+  void sdo_send(const hal::CanFrame& f, bool abort);
+  void sdo_abort(std::uint16_t index, std::uint8_t sub, std::uint32_t code);
+  int text_of(int slot) const;  // the text storage of a string object's slot, -1 if none
+  std::uint32_t write_text(int slot, const std::uint8_t* bytes, std::size_t length);
   void handle_nmt(const hal::canopen::NmtFrame& m);
   void handle_sdo(const hal::CanFrame& f);
   void handle_rpdo(const hal::CanFrame& f);
@@ -269,6 +299,22 @@ class EmulatedDrive {
   int s_error_register_ = 0, s_controlword_ = 0, s_statusword_ = 0, s_mode_ = 0, s_mode_display_ = 0,
       s_position_ = 0, s_velocity_ = 0, s_target_torque_ = 0, s_max_torque_ = 0, s_torque_actual_ = 0,
       s_quick_stop_option_ = 0, s_abort_option_ = 0, s_producer_ = 0, s_consumer_ = 0, s_rpdo_timer_ = 0;
+
+  // The strings' values (their lengths are the entries' values).
+  std::array<int, kTextObjects> text_slot_{};
+  std::array<std::array<std::uint8_t, kMaxTextBytes>, kTextObjects> text_{};
+  // The one SDO transfer open on the default channel (segmented), if any.
+  struct SdoTransfer {
+    enum class Kind : std::uint8_t { none, upload, download } kind = Kind::none;
+    int slot = -1;
+    std::uint16_t index = 0;
+    std::uint8_t subindex = 0;
+    bool toggle = false;          // the toggle bit the next segment must have
+    bool size_indicated = false;  // download: the initiate gave the size
+    std::size_t size = 0;         // upload: the bytes to send; download: the size indicated
+    std::size_t offset = 0;       // bytes sent / received so far
+    std::array<std::uint8_t, kMaxTextBytes> data{};  // upload: the value as it was at the initiate; download: received
+  } transfer_{};
 
   hal::canopen::NmtState nmt_ = hal::canopen::NmtState::boot_up;
   hal::cia402::State state_ = hal::cia402::State::not_ready_to_switch_on;

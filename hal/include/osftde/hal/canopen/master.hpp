@@ -2,9 +2,11 @@
 // more CAN interfaces and runs the cyclic synchronous torque exchange.
 //
 // Bring-up (polled once per tick, each step bounded by a deadline): NMT reset
-// communication and the drives' boot-up messages; per drive, by expedited SDO,
-// the identity checks (0x1000 device type, 0x6502 supports cst, 0x6076 rated
-// torque and 0x608F encoder against the joint map), the torque limit 0x6072,
+// communication and the drives' boot-up messages; per drive, by SDO (its
+// SdoClient: expedited, or segmented where the drive answers so), the
+// identity checks (0x1000 device type, 0x6502 supports cst, 0x6076 rated
+// torque and 0x608F encoder against the joint map), the 0x1008 device name
+// (optional; for the diagnostics), the torque limit 0x6072,
 // mode 0x6060 = 10, the interpolation period 0x60C2, the reactions 0x6007 and
 // 0x605A, the heartbeats 0x1016/0x1017, the PDO mappings by the CiA 301
 // procedure (disable, sub0 = 0, entries, sub0 = n, enable) with transmission
@@ -27,6 +29,9 @@
 // already received: a heartbeat counts from when the master reads it) and
 // every bus's state.
 //
+// A step whose SDO timeout expires is aborted on the bus (0x05040000) before
+// bring-up fails.
+//
 // Nothing allocates after construction; nothing throws; every failure is a
 // state with a message (error()).
 #pragma once
@@ -40,6 +45,7 @@
 #include "osftde/hal/canopen/joint_map.hpp"
 #include "osftde/hal/canopen/pdo.hpp"
 #include "osftde/hal/canopen/protocol.hpp"
+#include "osftde/hal/canopen/sdo_client.hpp"
 
 namespace osftde::hal::canopen {
 
@@ -83,6 +89,8 @@ enum class StepCheck : std::uint8_t {
   joint_max_torque = 5,  // write: the joint map's max torque in per mille (0x6072)
   plus_node_id = 6,      // write: the step's value + the drive's node id (PDO COB-IDs)
   mode_display = 7,      // read: INTEGER8 (one byte or no size indicated) equal to the step's value (0x6061)
+  device_name = 8,       // read: a VISIBLE_STRING into DriveView::device_name (0x1008); optional: a drive
+                         // that aborts it (has no such object) keeps an empty name, a longer one is cut
 };
 const char* to_string(StepCheck c);
 
@@ -100,6 +108,9 @@ struct DriveView {
   std::uint16_t last_emcy = 0;
   std::uint32_t emcy_count = 0;
   bool configured = false;
+  // 0x1008 manufacturer device name as read at bring-up (segmented or
+  // expedited upload), NUL-terminated; at most kSdoMaxTransfer characters.
+  char device_name[kSdoMaxTransfer + 1] = {};
 };
 
 class CanOpenMaster {
@@ -177,10 +188,13 @@ class CanOpenMaster {
   void on_tpdo(const CanFrame& f, int bus, std::uint8_t node);
   void on_heartbeat(const Heartbeat& hb, int bus);
   void on_emcy(const Emergency& e, int bus);
-  void on_sdo_response(const SdoMessage& m, int bus, std::uint8_t node);
+  void on_sdo_response(const CanFrame& f, int bus, std::uint8_t node);
+  // The drive's pending step is complete (its read checked): the next one.
+  void step_done(int d);
   void count_undecoded(const CanFrame& f);
-  // The answer to a read step against its check; false: the drive failed (fail() called).
-  bool check_read(int d, const SdoStep& s, const SdoMessage& m);
+  // The answer to a read step (value and size of the upload) against its
+  // check; false: the drive failed (fail() called).
+  bool check_read(int d, const SdoStep& s, std::uint32_t value, std::size_t size);
   bool send(int bus, const CanFrame& f, TimeNs deadline);
   int drive_of(int bus, std::uint8_t node) const;
   // Every drive of `bus` has sent this cycle's TPDOs (skip_lost: or lost its heartbeat).
@@ -200,6 +214,8 @@ class CanOpenMaster {
   int start_step_ = 0;                          // the first step after NMT start
   std::array<int, kMaxDrives> step_{};          // next bring-up step per drive
   std::array<bool, kMaxDrives> sdo_pending_{};
+  std::array<SdoClient, kMaxDrives> sdo_{};     // the SDO client of each drive's channel
+  std::array<std::array<std::uint8_t, 4>, kMaxDrives> sdo_value_{};  // the value a step writes or reads
   std::array<bool, kMaxDrives> started_{};      // a TPDO1 came after NMT start
   int start_syncs_ = 0;                         // SYNCs sent in the starting phase
   TimeNs last_start_sync_ = 0;

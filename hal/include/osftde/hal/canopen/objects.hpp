@@ -11,12 +11,15 @@ namespace osftde::hal::canopen {
 enum class DataType : std::uint16_t {
   boolean = 0x0001, integer8 = 0x0002, integer16 = 0x0003, integer32 = 0x0004,
   unsigned8 = 0x0005, unsigned16 = 0x0006, unsigned32 = 0x0007,
+  visible_string = 0x0009,  // ISO 646 characters, no terminating NUL; its length is the object's
 };
+// Bytes of a value of type `t`; 0 for a string (its length varies).
 constexpr std::uint8_t size_of(DataType t) {
   switch (t) {
     case DataType::boolean: case DataType::integer8: case DataType::unsigned8: return 1;
     case DataType::integer16: case DataType::unsigned16: return 2;
     case DataType::integer32: case DataType::unsigned32: return 4;
+    case DataType::visible_string: return 0;
   }
   return 0;
 }
@@ -26,6 +29,9 @@ namespace od {
 constexpr std::uint16_t device_type = 0x1000;                // UNSIGNED32 ro
 constexpr std::uint16_t error_register = 0x1001;             // UNSIGNED8 ro
 constexpr std::uint16_t cycle_period = 0x1006;               // UNSIGNED32 rw, us
+constexpr std::uint16_t device_name = 0x1008;                // VISIBLE_STRING const, manufacturer device name
+constexpr std::uint16_t hardware_version = 0x1009;           // VISIBLE_STRING const, manufacturer hardware version
+constexpr std::uint16_t software_version = 0x100A;           // VISIBLE_STRING const, manufacturer software version
 constexpr std::uint16_t consumer_heartbeat_time = 0x1016;    // sub1: UNSIGNED32 rw, node << 16 | ms
 constexpr std::uint16_t producer_heartbeat_time = 0x1017;    // UNSIGNED16 rw, ms
 constexpr std::uint16_t identity = 0x1018;                   // sub1 vendor id UNSIGNED32 ro

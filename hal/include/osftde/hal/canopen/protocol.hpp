@@ -1,6 +1,6 @@
 // CANopen (CiA 301) services used by the firmware and the drive emulator: the
 // predefined connection set's COB-IDs, NMT, SYNC, heartbeat, EMCY and the
-// expedited SDO. Each codec is a pure function from fields to a CanFrame and
+// expedited and segmented SDO frames. Each codec is a pure function from fields to a CanFrame and
 // back; a decoder returns false for a frame that is not what it decodes (wrong
 // COB-ID, wrong DLC, reserved command), never reads past `dlc`, never throws.
 #pragma once
@@ -92,9 +92,10 @@ constexpr std::uint16_t following_error = 0x8611;
 const char* emcy_code_name(std::uint16_t code);
 
 // ---- Expedited SDO (CiA 301, 7.2.4.3) ------------------------------------
-// Only expedited transfers (at most 4 data bytes): every object the firmware
-// configures fits. A server asked for a segmented or block transfer aborts
-// with command_invalid.
+// The initiate frames of a transfer with the data in the frame (at most 4
+// bytes), the download's confirmation, the upload request and the abort.
+// Segmented transfers (the initiate without e, the segments) are below; block
+// transfers are not implemented.
 enum class SdoKind : std::uint8_t {
   download_request,   // client writes index:sub = value (size bytes)
   download_response,  // server confirms
@@ -118,10 +119,47 @@ CanFrame encode_sdo(const SdoMessage& m, std::uint8_t node, bool from_server = f
 // set from the COB-ID.
 bool decode_sdo(const CanFrame& f, bool from_server, SdoMessage& out, std::uint8_t& node);
 
+// ---- Segmented SDO (CiA 301, 7.2.4.3.5-.9) -------------------------------
+// An object longer than 4 bytes goes in segments of up to 7 bytes after an
+// initiate that has e = 0 (and s = 1: the size in bytes 4..7). The command
+// byte (byte 0): bits 7..5 the command specifier; in an initiate bit 1 e = 0
+// and bit 0 s; in a segment bit 4 the toggle bit t (0 in the first segment,
+// alternating, the same in a request and its response), bits 3..1 n (bytes
+// of the segment that carry no data) and bit 0 c (no more segments). Segments
+// carry no index and sub-index: they belong to the transfer open on the
+// channel. The initiate download response is SdoKind::download_response.
+enum class SdoSegmentedKind : std::uint8_t {
+  download_initiate,          // client, ccs 1, e = 0: `size` bytes follow (if size_indicated)
+  upload_initiate_response,   // server, scs 2, e = 0: `size` bytes follow (if size_indicated)
+  download_segment,           // client, ccs 0: t, n, c and the data
+  download_segment_response,  // server, scs 1: t
+  upload_segment_request,     // client, ccs 3: t
+  upload_segment,             // server, scs 0: t, n, c and the data
+};
+struct SdoSegmented {
+  SdoSegmentedKind kind = SdoSegmentedKind::upload_segment_request;
+  std::uint16_t index = 0;       // initiate frames only
+  std::uint8_t subindex = 0;     // initiate frames only
+  bool size_indicated = false;   // initiate frames: s
+  std::uint32_t size = 0;        // initiate frames with s = 1: bytes of the object
+  bool toggle = false;           // segment frames: t
+  bool last = false;             // download_segment / upload_segment: c
+  std::uint8_t count = 0;        // download_segment / upload_segment: data bytes, 0..7 (n = 7 - count)
+  std::uint8_t data[7] = {};     // the first `count` are data
+};
+// On 0x600 + node for the client's kinds, 0x580 + node for the server's. Bytes
+// that are not data or a field are 0.
+CanFrame encode_sdo_segmented(const SdoSegmented& m, std::uint8_t node);
+// Decodes a segmented-transfer frame the client (`from_server` true) or the
+// server receives; false for any other frame (an expedited or abort frame:
+// decode_sdo), a reserved bit set, a DLC other than 8, RTR.
+bool decode_sdo_segmented(const CanFrame& f, bool from_server, SdoSegmented& out, std::uint8_t& node);
+
 namespace sdo_abort {  // CiA 301 table 22
 constexpr std::uint32_t toggle_bit = 0x05030000;
 constexpr std::uint32_t timeout = 0x05040000;
 constexpr std::uint32_t command_invalid = 0x05040001;
+constexpr std::uint32_t out_of_memory = 0x05040005;
 constexpr std::uint32_t unsupported_access = 0x06010000;
 constexpr std::uint32_t write_only = 0x06010001;
 constexpr std::uint32_t read_only = 0x06010002;
@@ -129,6 +167,8 @@ constexpr std::uint32_t no_object = 0x06020000;
 constexpr std::uint32_t not_mappable = 0x06040041;
 constexpr std::uint32_t pdo_too_long = 0x06040042;
 constexpr std::uint32_t length_mismatch = 0x06070010;
+constexpr std::uint32_t length_too_high = 0x06070012;
+constexpr std::uint32_t length_too_low = 0x06070013;
 constexpr std::uint32_t no_subindex = 0x06090011;
 constexpr std::uint32_t value_range = 0x06090030;
 constexpr std::uint32_t value_too_high = 0x06090031;
