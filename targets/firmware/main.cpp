@@ -508,13 +508,16 @@ int main(int argc, char** argv) {
               bs.reads, bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
               bs.heartbeat_timeouts);
   for (int b = 0; b < buses; ++b) print_can_stats(stdout, ifaces[b].ifname(), ifaces[b].stats(), ifaces[b].state());
+  char line[320];
   for (int i = 0; i < map.joints; ++i) {
-    const auto& d = master.drive(i);
-    std::printf("drive %d (bus %d, node %d, \"%s\"): NMT %s, CiA 402 %s, EMCY %u (last 0x%04X %s)%s\n", i,
-                mc.channel[static_cast<std::size_t>(i)].bus, mc.channel[static_cast<std::size_t>(i)].node, d.device_name,
-                hal::canopen::to_string(d.nmt), hal::cia402::to_string(d.state), d.emcy_count, d.last_emcy,
-                d.emcy_count ? hal::canopen::emcy_code_name(d.last_emcy) : "-", d.heartbeat_lost ? ", heartbeat lost" : "");
+    master.drive_report(i, line, sizeof line);
+    std::printf("%s\n", line);
   }
+  // A drive-fault stop says which drive and what its EMCY said caused it
+  // (not an error reset that came after).
+  if (r.loop.stop_reason == hal::SafeStopReason::drive_fault)
+    for (int i = 0; i < map.joints; ++i)
+      if (master.fault_report(i, line, sizeof line) > 0) std::printf("drive fault: %s\n", line);
 
   const bool completed = r.running_cycles == r.expected_cycles;
   int rc = completed && !r.faulted && !r.safe_stop ? 0 : 3;

@@ -382,6 +382,58 @@ TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
   CHECK(master.stats().emergencies >= 1u);
   CHECK(rig.emulator.drive(1).state() == hal::cia402::State::fault);
   for (int i : {0, 2}) CHECK(rig.emulator.drive(i).brake_engaged());
+  // The stop's report names the drive and what caused its fault; the other drives have none.
+  char line[320];
+  CHECK(master.fault_report(1, line, sizeof line) > 0);
+  STRCMP_EQUAL("drive 1 (bus 0, node 2, \"OSFTDE drive\"): fault, caused by EMCY 0x2310 continuous over-current "
+               "(error register 0x03)",
+               line);
+  for (int i : {0, 2}) LONGS_EQUAL(0, master.fault_report(i, line, sizeof line));
+}
+
+TEST(MasterWithEmulator, TheErrorResetOfAFaultResetDoesNotHideWhatCausedTheFault) {
+  // Drive 1 faults with 0x2310; the master resets it (enable requested: the
+  // controlword's bit 7 edge), the drive clears its errors and says so with
+  // EMCY 0x0000, and is enabled again. The cause stays 0x2310.
+  Rig rig;
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  master.request(hal::DriveRequest::enable);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  bool faulted = false, enabled_again = false;
+  for (int k = 0; k < 60; ++k) {
+    if (k == 10) {
+      CHECK(master.drives().all_enabled);
+      rig.emulator.drive(1).inject_fault(0x2310, rig.can.now());
+    }
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    CHECK(master.collect(t + 5 * kNsPerMs) == hal::BusResult::ok);
+    faulted = faulted || master.drive(1).state == hal::cia402::State::fault;
+    enabled_again = faulted && master.drives().all_enabled;
+    master.write(zero);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+  }
+  CHECK(faulted);
+  CHECK(enabled_again);
+  const hal::canopen::DriveView& v = master.drive(1);
+  LONGS_EQUAL(2, v.emcy_count);
+  hal::canopen::EmcyRecord newest, before;
+  CHECK(v.emcy(0, newest) && v.emcy(1, before));
+  LONGS_EQUAL(0x0000, newest.code);   // the error reset, kept in the history
+  LONGS_EQUAL(0x00, newest.error_register);
+  LONGS_EQUAL(0x2310, before.code);
+  LONGS_EQUAL(0x03, before.error_register);  // generic + current
+  LONGS_EQUAL(0x2310, v.last_emcy);   // not overwritten by the reset
+  LONGS_EQUAL(0x2310, v.fault_cause.code);
+  LONGS_EQUAL(0x03, v.fault_cause.error_register);
+  char line[320];
+  master.drive_report(1, line, sizeof line);
+  STRCMP_CONTAINS("fault caused by 0x2310 continuous over-current (error register 0x03)", line);
+  STRCMP_CONTAINS("newest first: 0x0000/0x00, 0x2310/0x03", line);
+  CHECK(master.fault_report(1, line, sizeof line) > 0);  // it was in fault since bring-up
+  STRCMP_CONTAINS("caused by EMCY 0x2310", line);
 }
 
 TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSamples) {

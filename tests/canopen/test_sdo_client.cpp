@@ -306,3 +306,66 @@ TEST(MasterSdo, ATransferPastItsTimeoutIsAbortedWith05040000) {
   CHECK(bus.now() - asked >= cfg.sdo_timeout);
   CHECK(bus.now() - asked <= cfg.sdo_timeout + 2 * cfg.period);
 }
+
+// ---- EMCY history and a fault's cause -----------------------------------
+
+TEST_GROUP(MasterEmcy){};
+
+TEST(MasterEmcy, AnErrorResetDoesNotOverwriteAFaultsCauseAndTheNewestFourAreKept) {
+  ScriptedBus bus;
+  CanIface* ifaces[1] = {&bus};
+  CanOpenMaster m(ifaces, one_drive());
+  m.bring_up(bus.now());  // the master reads the bus from here on (EMCY and TPDO1 in any phase)
+  const DriveView& v = m.drive(0);
+  char line[320];
+  // Node 1: EMCY 0x2310 (error register 0x03), its TPDO1 (lean: statusword, position) in fault,
+  // then the fault reset's EMCY 0x0000 and switch on disabled.
+  bus.queue = {frame(0x081, {0x10, 0x23, 0x03, 0, 0, 0, 0, 0}), frame(0x181, {0x08, 0x02, 0, 0, 0, 0}),
+               frame(0x081, {0x00, 0x00, 0x00, 0, 0, 0, 0, 0}), frame(0x181, {0x40, 0x02, 0, 0, 0, 0})};
+  m.bring_up(bus.now());
+  CHECK(v.state == cia402::State::switch_on_disabled);
+  LONGS_EQUAL(2, v.emcy_count);
+  LONGS_EQUAL(0x2310, v.last_emcy);
+  LONGS_EQUAL(0x2310, v.fault_cause.code);
+  LONGS_EQUAL(0x03, v.fault_cause.error_register);
+  EmcyRecord r;
+  CHECK(v.emcy(0, r));
+  LONGS_EQUAL(0x0000, r.code);
+  CHECK(v.emcy(1, r));
+  LONGS_EQUAL(0x2310, r.code);
+  LONGS_EQUAL(0x03, r.error_register);
+  CHECK_FALSE(v.emcy(2, r));
+  CHECK(m.fault_report(0, line, sizeof line) > 0);
+  STRCMP_EQUAL("drive 0 (bus 0, node 1, \"\"): switch_on_disabled, caused by EMCY 0x2310 continuous over-current "
+               "(error register 0x03)",
+               line);
+  // A fault with no error EMCY since the reset: no cause yet; the next error EMCY is it, a later one is not.
+  bus.queue = {frame(0x181, {0x1F, 0x02, 0, 0, 0, 0})};  // fault reaction active
+  m.bring_up(bus.now());
+  LONGS_EQUAL(0, v.fault_cause.code);
+  m.fault_report(0, line, sizeof line);
+  STRCMP_CONTAINS("fault_reaction_active, cause not reported (no EMCY)", line);
+  bus.queue = {frame(0x081, {0x11, 0x86, 0x01, 0, 0, 0, 0, 0}), frame(0x181, {0x08, 0x02, 0, 0, 0, 0}),
+               frame(0x081, {0x30, 0x81, 0x11, 0, 0, 0, 0, 0})};
+  m.bring_up(bus.now());
+  LONGS_EQUAL(0x8611, v.fault_cause.code);
+  LONGS_EQUAL(0x8130, v.last_emcy);
+  // A ring of four: the newest first.
+  bus.queue = {frame(0x081, {0x00, 0x00, 0x00, 0, 0, 0, 0, 0}), frame(0x181, {0x40, 0x02, 0, 0, 0, 0})};
+  m.bring_up(bus.now());
+  LONGS_EQUAL(5, v.emcy_count);
+  const int codes[4] = {0x0000, 0x8130, 0x8611, 0x0000};
+  const int registers[4] = {0x00, 0x11, 0x01, 0x00};
+  for (int k = 0; k < 4; ++k) {
+    CHECK(v.emcy(k, r));
+    LONGS_EQUAL(codes[k], r.code);
+    LONGS_EQUAL(registers[k], r.error_register);
+  }
+  CHECK_FALSE(v.emcy(4, r));  // 0x2310 has left the history; the last fault's cause is kept apart
+  LONGS_EQUAL(0x8611, v.fault_cause.code);
+  LONGS_EQUAL(0x8130, v.last_emcy);
+  m.drive_report(0, line, sizeof line);
+  STRCMP_EQUAL("drive 0 (bus 0, node 1, \"\"): NMT boot_up, CiA 402 switch_on_disabled, EMCY 5, fault caused by 0x8611 "
+               "following error (error register 0x01); newest first: 0x0000/0x00, 0x8130/0x11, 0x8611/0x01, 0x0000/0x00",
+               line);
+}

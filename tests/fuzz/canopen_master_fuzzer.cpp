@@ -38,7 +38,8 @@
 //  - error() is a valid MasterError, error_text() is terminated, failed
 //    bring-up <=> an error, done => none;
 //  - each drive's state is decode_statusword(statusword) and a valid enum,
-//    its NMT state valid, its samples finite, its device name terminated;
+//    its NMT state valid, its samples finite, its device name terminated,
+//    its EMCY history as long as it should be, its reports terminated;
 //  - malformed + unexpected + EMCY counts <= frames delivered;
 //  - drives().all_enabled => every drive operation enabled.
 #include <cmath>
@@ -211,6 +212,17 @@ void check_master(const CanOpenMaster& master, BringUp b, const Feed& feed) {
     FUZZ_CHECK(valid_nmt(v.nmt));
     FUZZ_CHECK(!v.configured || b == BringUp::done);
     FUZZ_CHECK(std::memchr(v.device_name, '\0', sizeof v.device_name) != nullptr);
+    // The EMCY history: at most kEmcyHistory readable, the newest first; no
+    // error code from nothing; the reports fit their buffer, terminated.
+    FUZZ_CHECK(v.emcy_count <= feed.delivered);
+    EmcyRecord r;
+    int kept = 0;
+    while (v.emcy(kept, r)) ++kept;
+    FUZZ_CHECK(kept == (v.emcy_count < kEmcyHistory ? static_cast<int>(v.emcy_count) : kEmcyHistory));
+    FUZZ_CHECK(v.emcy_count > 0 || (v.last_emcy == 0 && v.fault_cause.code == 0));
+    char line[160];
+    FUZZ_CHECK(master.drive_report(i, line, sizeof line) > 0 && std::memchr(line, '\0', sizeof line) != nullptr);
+    FUZZ_CHECK(master.fault_report(i, line, sizeof line) >= 0 && std::memchr(line, '\0', sizeof line) != nullptr);
     FUZZ_CHECK(std::isfinite(master.position(i)) && std::isfinite(master.velocity(i)) &&
                std::isfinite(master.torque_actual(i)));
   }

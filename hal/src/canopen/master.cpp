@@ -40,6 +40,8 @@ const char* to_string(StepCheck c) {
 }
 
 namespace {
+bool in_fault(cia402::State s) { return s == cia402::State::fault || s == cia402::State::fault_reaction_active; }
+
 // 0x60C2: period = value * 10^index s, value 1..255, index -3..-6.
 bool interpolation_period(TimeNs period, std::uint8_t& value, std::int8_t& index) {
   TimeNs unit = kNsPerMs;
@@ -353,8 +355,17 @@ void CanOpenMaster::on_tpdo(const CanFrame& f, int bus, std::uint8_t node) {
   }
   if (phase_ == Phase::starting && first_pdo) started_[i] = true;
   if (first_pdo) {
+    const bool was_fault = in_fault(v.state);
     v.statusword = static_cast<std::uint16_t>(values[0]);
     v.state = cia402::decode_statusword(v.statusword);
+    if (!was_fault && in_fault(v.state)) {
+      // Entering fault: its cause is the newest error EMCY no error reset followed, or the next one.
+      faulted_[i] = true;
+      cause_pending_[i] = !error_active_[i];
+      v.fault_cause = error_active_[i] ? last_error_[i] : EmcyRecord{};
+    } else if (was_fault && !in_fault(v.state)) {
+      cause_pending_[i] = false;  // the fault is over; fault_cause keeps what caused it
+    }
     v.position = as_signed(values[1], 32);
     if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
     fresh_[i] |= 1;
@@ -389,13 +400,64 @@ void CanOpenMaster::on_heartbeat(const Heartbeat& hb, int bus) {
   v.heartbeat_lost = v.rebooted;
 }
 
+// EMCY: into the drive's history. An error reset (0x0000) is kept there but
+// does not overwrite last_emcy or a fault's cause.
 void CanOpenMaster::on_emcy(const Emergency& e, int bus) {
   const int d = drive_of(bus, e.node);
   ++stats_.emergencies;
-  if (d >= 0) {
-    views_[static_cast<std::size_t>(d)].last_emcy = e.error_code;
-    ++views_[static_cast<std::size_t>(d)].emcy_count;
+  if (d < 0) return;
+  const auto i = static_cast<std::size_t>(d);
+  DriveView& v = views_[i];
+  const EmcyRecord r{e.error_code, e.error_register, now()};
+  v.emcy_ring[v.emcy_count % kEmcyHistory] = r;
+  ++v.emcy_count;
+  if (e.error_code == emcy_code::no_error) {
+    error_active_[i] = false;
+    return;
   }
+  v.last_emcy = e.error_code;
+  last_error_[i] = r;
+  error_active_[i] = true;
+  if (cause_pending_[i] && in_fault(v.state)) {
+    v.fault_cause = r;
+    cause_pending_[i] = false;
+  }
+}
+
+int CanOpenMaster::drive_report(int i, char* out, std::size_t size) const {
+  const DriveView& v = views_[static_cast<std::size_t>(i)];
+  const JointChannel& c = config_.channel[static_cast<std::size_t>(i)];
+  char cause[96] = "";
+  if (v.fault_cause.code != 0)
+    std::snprintf(cause, sizeof cause, ", fault caused by 0x%04X %s (error register 0x%02X)",
+                  static_cast<unsigned>(v.fault_cause.code), emcy_code_name(v.fault_cause.code),
+                  static_cast<unsigned>(v.fault_cause.error_register));
+  char history[32 + 16 * kEmcyHistory] = "";
+  std::size_t h = 0;
+  EmcyRecord r;
+  for (int k = 0; v.emcy(k, r) && h < sizeof history; ++k) {
+    const int w = std::snprintf(history + h, sizeof history - h, "%s0x%04X/0x%02X", k == 0 ? "; newest first: " : ", ",
+                                static_cast<unsigned>(r.code), static_cast<unsigned>(r.error_register));
+    if (w < 0) break;
+    h += static_cast<std::size_t>(w);
+  }
+  return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): NMT %s, CiA 402 %s, EMCY %u%s%s%s", i, c.bus,
+                       c.node, v.device_name, to_string(v.nmt), cia402::to_string(v.state),
+                       static_cast<unsigned>(v.emcy_count), cause, history, v.heartbeat_lost ? ", heartbeat lost" : "");
+}
+
+int CanOpenMaster::fault_report(int i, char* out, std::size_t size) const {
+  const auto d = static_cast<std::size_t>(i);
+  const DriveView& v = views_[d];
+  if (!faulted_[d] && !in_fault(v.state)) return 0;
+  const JointChannel& c = config_.channel[d];
+  if (v.fault_cause.code == 0)
+    return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): %s, cause not reported (no EMCY)", i, c.bus,
+                         c.node, v.device_name, cia402::to_string(v.state));
+  return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): %s, caused by EMCY 0x%04X %s (error register 0x%02X)",
+                       i, c.bus, c.node, v.device_name, cia402::to_string(v.state),
+                       static_cast<unsigned>(v.fault_cause.code), emcy_code_name(v.fault_cause.code),
+                       static_cast<unsigned>(v.fault_cause.error_register));
 }
 
 // An answer on the drive's SDO channel, for its pending bring-up step: the

@@ -30,7 +30,8 @@
 // every bus's state.
 //
 // A step whose SDO timeout expires is aborted on the bus (0x05040000) before
-// bring-up fails.
+// bring-up fails. EMCYs are kept per drive (the newest kEmcyHistory, and the
+// one that caused a fault: an error reset does not overwrite it).
 //
 // Nothing allocates after construction; nothing throws; every failure is a
 // state with a message (error()).
@@ -94,6 +95,14 @@ enum class StepCheck : std::uint8_t {
 };
 const char* to_string(StepCheck c);
 
+// One EMCY as the master received it (CiA 301 7.2.7).
+struct EmcyRecord {
+  std::uint16_t code = 0;           // 0x0000: error reset / no error
+  std::uint8_t error_register = 0;  // the drive's 0x1001, as the EMCY carried it
+  TimeNs stamp = 0;                 // when the master read it (its bus's clock)
+};
+constexpr int kEmcyHistory = 4;  // EMCYs kept per drive: the newest
+
 // The per-drive view, as diagnostics and tests read it.
 struct DriveView {
   NmtState nmt = NmtState::boot_up;
@@ -105,12 +114,26 @@ struct DriveView {
   TimeNs last_heartbeat = 0;
   bool heartbeat_lost = false;  // its heartbeat timed out, or it booted again after bring-up
   bool rebooted = false;        // booted again after bring-up: lost for good (its configuration is gone)
-  std::uint16_t last_emcy = 0;
-  std::uint32_t emcy_count = 0;
+  std::uint16_t last_emcy = 0;   // the newest error code other than 0x0000: an error reset does not overwrite it
+  std::uint32_t emcy_count = 0;  // every EMCY, error resets too
+  // The newest kEmcyHistory EMCYs, error resets too (a ring: read it with emcy()).
+  std::array<EmcyRecord, kEmcyHistory> emcy_ring{};
+  // The EMCY that caused the drive's present (or last) fault: the newest
+  // error EMCY that no error reset followed when the statusword first showed
+  // fault reaction active or fault, else the first error EMCY after that.
+  // code 0: none known (the drive sent none).
+  EmcyRecord fault_cause{};
   bool configured = false;
   // 0x1008 manufacturer device name as read at bring-up (segmented or
   // expedited upload), NUL-terminated; at most kSdoMaxTransfer characters.
   char device_name[kSdoMaxTransfer + 1] = {};
+
+  // The k-th newest EMCY received (k = 0 the newest); false past the history.
+  bool emcy(int k, EmcyRecord& out) const {
+    if (k < 0 || k >= kEmcyHistory || static_cast<std::uint32_t>(k) >= emcy_count) return false;
+    out = emcy_ring[static_cast<std::size_t>((emcy_count - 1u - static_cast<std::uint32_t>(k)) % kEmcyHistory)];
+    return true;
+  }
 };
 
 class CanOpenMaster {
@@ -146,6 +169,14 @@ class CanOpenMaster {
   MasterError error() const { return error_; }
   // A one-line account of the error: which drive, which object, what the drive said.
   const char* error_text() const { return error_text_; }
+  // A one-line account of drive i for diagnostics: bus, node, device name,
+  // NMT and CiA 402 states, the EMCY that caused its fault (if one is known),
+  // its EMCY history newest first. Returns the length snprintf would write.
+  int drive_report(int i, char* out, std::size_t size) const;
+  // For a drive-fault stop: drive i's fault and what caused it ("cause not
+  // reported" without an EMCY); 0 (nothing written) if drive i is not in
+  // fault and never was since bring-up.
+  int fault_report(int i, char* out, std::size_t size) const;
   // Worst-case bus load of the configured exchange, per bus (bus_load.hpp).
   double bus_utilisation(int bus) const { return utilisation_[bus]; }
 
@@ -224,6 +255,12 @@ class CanOpenMaster {
   std::array<std::uint8_t, kMaxDrives> fresh_{};  // bit 0 TPDO1, bit 1 TPDO2 this cycle
   std::array<TimeNs, kMaxDrives> stamp_{};
   std::array<bool, kMaxDrives> fault_reset_edge_{};
+  // EMCY bookkeeping for fault_cause: the newest error EMCY, whether no
+  // error reset came after it, whether a fault still waits for its cause.
+  std::array<EmcyRecord, kMaxDrives> last_error_{};
+  std::array<bool, kMaxDrives> error_active_{};
+  std::array<bool, kMaxDrives> cause_pending_{};
+  std::array<bool, kMaxDrives> faulted_{};  // was in fault since bring-up
   std::array<double, kMaxBuses> utilisation_{};
   std::uint8_t need_ = 0x3;
   TimeNs last_master_heartbeat_ = 0;
