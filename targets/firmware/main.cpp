@@ -608,8 +608,7 @@ void print_can_stats(std::FILE* f, const char* name, const hal::CanStats& s, hal
                static_cast<unsigned long long>(s.bus_off));
 }
 
-void print_report(const Outcome& r, const hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& mc,
-                  const Buses& b, int joints) {
+void print_report(const Outcome& r, const hal::canopen::CanOpenMaster& master, const Buses& b, int joints) {
   std::printf("shutdown: %s after %d SYNC cycle(s), then NMT pre-operational\n",
               r.down.disabled ? "every live drive switch on disabled or fault" : "NOT every drive disabled",
               r.down.cycles);
@@ -625,13 +624,16 @@ void print_report(const Outcome& r, const hal::canopen::CanOpenMaster& master, c
               bs.reads, bs.timeouts, bs.malformed_frames, bs.unexpected_frames, bs.tx_failures, bs.emergencies,
               bs.heartbeat_timeouts);
   for (int i = 0; i < b.count; ++i) print_can_stats(stdout, b.ifaces[i].ifname(), b.ifaces[i].stats(), b.ifaces[i].state());
+  char line[320];
   for (int i = 0; i < joints; ++i) {
-    const auto& d = master.drive(i);
-    std::printf("drive %d (bus %d, node %d): NMT %s, CiA 402 %s, EMCY %u (last 0x%04X %s)%s\n", i,
-                mc.channel[static_cast<std::size_t>(i)].bus, mc.channel[static_cast<std::size_t>(i)].node,
-                hal::canopen::to_string(d.nmt), hal::cia402::to_string(d.state), d.emcy_count, d.last_emcy,
-                d.emcy_count ? hal::canopen::emcy_code_name(d.last_emcy) : "-", d.heartbeat_lost ? ", heartbeat lost" : "");
+    master.drive_report(i, line, sizeof line);
+    std::printf("%s\n", line);
   }
+  // A drive-fault stop says which drive and what its EMCY said caused it
+  // (not an error reset that came after).
+  if (r.loop.stop_reason == hal::SafeStopReason::drive_fault)
+    for (int i = 0; i < joints; ++i)
+      if (master.fault_report(i, line, sizeof line) > 0) std::printf("drive fault: %s\n", line);
 }
 
 // 0 done, 3 not completed (a stop, a fault), 4 the comparison failed.
@@ -685,8 +687,8 @@ bool write_summary(const Options& opt, const Outcome& r, const hal::canopen::Can
 
 // The scenario mode: monitor, run, report, summary.
 template <typename Scenario>
-int run_scenario_mode(const Options& opt, hal::canopen::CanOpenMaster& master, const hal::canopen::MasterConfig& mc,
-                      const sim::RobotJointMap& map, const Buses& b) {
+int run_scenario_mode(const Options& opt, hal::canopen::CanOpenMaster& master, const sim::RobotJointMap& map,
+                      const Buses& b) {
   sim::BusCaseOptions bo = bus_case_options(opt);
   Monitoring monitor(watchdog_timeout_ms(opt, bo), b.count);
   if (!start_monitor(opt, b, monitor, bo)) return 1;
@@ -703,7 +705,7 @@ int run_scenario_mode(const Options& opt, hal::canopen::CanOpenMaster& master, c
     std::printf("watchdog: no control cycle for %.1f ms: stop latched, NMT enter pre-operational sent on %d of %d bus(es)\n",
                 (monitor.thread.monitor().fired_at() - monitor.thread.monitor().last_progress()) * 1e-6,
                 monitor.frames.load(), b.count);
-  print_report(r, master, mc, b, map.joints);
+  print_report(r, master, b, map.joints);
   int rc = run_exit_code(r, opt);
   const bool written = write_summary(opt, r, master, monitor) && r.csv_ok;
   if (!written) rc = rc ? rc : 5;
@@ -731,6 +733,6 @@ int main(int argc, char** argv) {
   if (!accept_configuration(master, mc, buses, opt)) return 1;
 
   if (opt.timing) return run_timing_mode(opt, master, mc, buses.count);
-  return opt.scenario == "paper" ? run_scenario_mode<PaperScenario>(opt, master, mc, map, buses)
-                                 : run_scenario_mode<FigureEightScenario>(opt, master, mc, map, buses);
+  return opt.scenario == "paper" ? run_scenario_mode<PaperScenario>(opt, master, map, buses)
+                                 : run_scenario_mode<FigureEightScenario>(opt, master, map, buses);
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include "osftde/hal/canopen/master.hpp"
 #include "osftde/models/panda.hpp"
@@ -159,6 +160,38 @@ TEST(MasterWithEmulator, BringUpConfiguresEveryDriveBySdoAndStartsIt) {
     CHECK_EQUAL(rig.map.channel[static_cast<std::size_t>(i)].max_torque_per_mille, v);
     CHECK(d.read_object(0x1016, 1, v));
     CHECK_EQUAL(0x7Fu << 16 | 250u, v);        // consumer of the firmware's heartbeat
+  }
+}
+
+TEST(MasterWithEmulator, BringUpReadsEachDrivesDeviceNameInSegments) {
+  Rig rig;
+  // A listener on node 1's SDO channel (both directions).
+  sim::VirtualCanBus::Endpoint* tap = rig.can.open();
+  const hal::CanFilter channel[2] = {{0x601, 0x7FF}, {0x581, 0x7FF}};
+  CHECK(tap->set_filters(channel, 2));
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  for (int i = 0; i < 3; ++i) STRCMP_EQUAL("OSFTDE drive", master.drive(i).device_name);
+  // The frames of 0x1008, as CiA 301 writes them: initiate upload; its segmented answer with the
+  // size 12; segment requests t 0 and t 1; 7 bytes, then 5 (t 1, n 2, c 1).
+  std::vector<hal::CanFrame> frames;
+  hal::CanFrame f;
+  while (tap->receive(f, rig.can.now()) == hal::CanResult::ok) frames.push_back(f);
+  LONGS_EQUAL(0, tap->stats().rx_dropped);
+  const std::uint32_t ids[6] = {0x601, 0x581, 0x601, 0x581, 0x601, 0x581};
+  const std::uint8_t expected[6][8] = {{0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}, {0x41, 0x08, 0x10, 0x00, 0x0C, 0, 0, 0},
+                                       {0x60, 0, 0, 0, 0, 0, 0, 0},          {0x00, 'O', 'S', 'F', 'T', 'D', 'E', ' '},
+                                       {0x70, 0, 0, 0, 0, 0, 0, 0},          {0x15, 'd', 'r', 'i', 'v', 'e', 0, 0}};
+  std::size_t at = 0;
+  while (at < frames.size() && !(frames[at].id == 0x601 && frames[at].data[0] == 0x40 && frames[at].data[1] == 0x08 &&
+                                 frames[at].data[2] == 0x10))
+    ++at;
+  CHECK_TEXT(at + 6 <= frames.size(), "the upload of 0x1008 is on the bus");
+  for (std::size_t k = 0; k < 6 && at + k < frames.size(); ++k) {
+    const hal::CanFrame& g = frames[at + k];
+    UNSIGNED_LONGS_EQUAL(ids[k], g.id);
+    LONGS_EQUAL(8, g.dlc);
+    for (std::size_t b = 0; b < 8; ++b) LONGS_EQUAL(expected[k][b], g.data[b]);
   }
 }
 
@@ -349,6 +382,58 @@ TEST(MasterWithEmulator, ADriveFaultStopsEveryDriveAndIsReported) {
   CHECK(master.stats().emergencies >= 1u);
   CHECK(rig.emulator.drive(1).state() == hal::cia402::State::fault);
   for (int i : {0, 2}) CHECK(rig.emulator.drive(i).brake_engaged());
+  // The stop's report names the drive and what caused its fault; the other drives have none.
+  char line[320];
+  CHECK(master.fault_report(1, line, sizeof line) > 0);
+  STRCMP_EQUAL("drive 1 (bus 0, node 2, \"OSFTDE drive\"): fault, caused by EMCY 0x2310 continuous over-current "
+               "(error register 0x03)",
+               line);
+  for (int i : {0, 2}) LONGS_EQUAL(0, master.fault_report(i, line, sizeof line));
+}
+
+TEST(MasterWithEmulator, TheErrorResetOfAFaultResetDoesNotHideWhatCausedTheFault) {
+  // Drive 1 faults with 0x2310; the master resets it (enable requested: the
+  // controlword's bit 7 edge), the drive clears its errors and says so with
+  // EMCY 0x0000, and is enabled again. The cause stays 0x2310.
+  Rig rig;
+  auto master = rig.make_master();
+  CHECK(rig.bring_up(master) == hal::BringUp::done);
+  master.request(hal::DriveRequest::enable);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  bool faulted = false, enabled_again = false;
+  for (int k = 0; k < 60; ++k) {
+    if (k == 10) {
+      CHECK(master.drives().all_enabled);
+      rig.emulator.drive(1).inject_fault(0x2310, rig.can.now());
+    }
+    const hal::TimeNs t = rig.can.now();
+    master.sync(t);
+    CHECK(master.collect(t + 5 * kNsPerMs) == hal::BusResult::ok);
+    faulted = faulted || master.drive(1).state == hal::cia402::State::fault;
+    enabled_again = faulted && master.drives().all_enabled;
+    master.write(zero);
+    master.poll(rig.can.now());
+    rig.can.advance(kNsPerMs);
+  }
+  CHECK(faulted);
+  CHECK(enabled_again);
+  const hal::canopen::DriveView& v = master.drive(1);
+  LONGS_EQUAL(2, v.emcy_count);
+  hal::canopen::EmcyRecord newest, before;
+  CHECK(v.emcy(0, newest) && v.emcy(1, before));
+  LONGS_EQUAL(0x0000, newest.code);   // the error reset, kept in the history
+  LONGS_EQUAL(0x00, newest.error_register);
+  LONGS_EQUAL(0x2310, before.code);
+  LONGS_EQUAL(0x03, before.error_register);  // generic + current
+  LONGS_EQUAL(0x2310, v.last_emcy);   // not overwritten by the reset
+  LONGS_EQUAL(0x2310, v.fault_cause.code);
+  LONGS_EQUAL(0x03, v.fault_cause.error_register);
+  char line[320];
+  master.drive_report(1, line, sizeof line);
+  STRCMP_CONTAINS("fault caused by 0x2310 continuous over-current (error register 0x03)", line);
+  STRCMP_CONTAINS("newest first: 0x0000/0x00, 0x2310/0x03", line);
+  CHECK(master.fault_report(1, line, sizeof line) > 0);  // it was in fault since bring-up
+  STRCMP_CONTAINS("caused by EMCY 0x2310", line);
 }
 
 TEST(MasterWithEmulator, ADriveThatStopsAnsweringEndsInASafeStopAfterTheMissedSamples) {

@@ -24,7 +24,24 @@ const char* to_string(MasterError e) {
   return "?";
 }
 
+const char* to_string(StepCheck c) {
+  switch (c) {
+    case StepCheck::none: return "none";
+    case StepCheck::equal: return "equal";
+    case StepCheck::all_bits_set: return "all_bits_set";
+    case StepCheck::rated_torque: return "rated_torque";
+    case StepCheck::encoder: return "encoder";
+    case StepCheck::joint_max_torque: return "joint_max_torque";
+    case StepCheck::plus_node_id: return "plus_node_id";
+    case StepCheck::mode_display: return "mode_display";
+    case StepCheck::device_name: return "device_name";
+  }
+  return "?";
+}
+
 namespace {
+bool in_fault(cia402::State s) { return s == cia402::State::fault || s == cia402::State::fault_reaction_active; }
+
 // 0x60C2: period = value * 10^index s, value 1..255, index -3..-6.
 bool interpolation_period(TimeNs period, std::uint8_t& value, std::int8_t& index) {
   TimeNs unit = kNsPerMs;
@@ -126,12 +143,15 @@ void CanOpenMaster::build_steps() {
   interpolation_period(config_.period, ip_value, ip_index);
   int n = 0;
   auto add = [&](bool w, std::uint16_t index, std::uint8_t sub, std::uint8_t size, std::uint32_t value,
-                 std::uint8_t check = 0) { steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check}; };
-  add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, 1);
-  add(false, od::supported_drive_modes, 0, 4, kSupportsCst, 2);
-  add(false, od::rated_torque, 0, 4, 0, 3);
-  add(false, od::encoder_increments, 1, 4, 0, 4);
-  add(true, od::max_torque, 0, 2, 0, 5);  // value from the joint map
+                 StepCheck check = StepCheck::none) {
+    steps_[static_cast<std::size_t>(n++)] = {w, index, sub, size, value, check};
+  };
+  add(false, od::device_type, 0, 4, kDeviceTypeServoDrive, StepCheck::equal);
+  add(false, od::device_name, 0, 0, 0, StepCheck::device_name);  // for the diagnostics; optional
+  add(false, od::supported_drive_modes, 0, 4, kSupportsCst, StepCheck::all_bits_set);
+  add(false, od::rated_torque, 0, 4, 0, StepCheck::rated_torque);
+  add(false, od::encoder_increments, 1, 4, 0, StepCheck::encoder);
+  add(true, od::max_torque, 0, 2, 0, StepCheck::joint_max_torque);
   add(true, od::modes_of_operation, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque));
   add(true, od::interpolation_time_period, 1, 1, ip_value);
   add(true, od::interpolation_time_period, 2, 1, static_cast<std::uint8_t>(ip_index));
@@ -140,16 +160,16 @@ void CanOpenMaster::build_steps() {
   add(true, od::producer_heartbeat_time, 0, 2, config_.drive_heartbeat_ms);
   add(true, od::consumer_heartbeat_time, 1, 4,
       static_cast<std::uint32_t>(config_.master_node) << 16 | config_.drive_consumer_ms);
-  // PDOs by the CiA 301 procedure; check 6 = COB-ID base + node (bit 31 in value kept).
+  // PDOs by the CiA 301 procedure; the COB-ID is base + node (bit 31 in value kept).
   auto pdo = [&](std::uint16_t comm, std::uint16_t map, Function f, const PdoMapping& m, bool rpdo) {
-    add(true, comm, 1, 4, kPdoCobIdInvalid | static_cast<std::uint32_t>(f), 6);
+    add(true, comm, 1, 4, kPdoCobIdInvalid | static_cast<std::uint32_t>(f), StepCheck::plus_node_id);
     add(true, comm, 2, 1, kPdoSynchronous);
     add(true, map, 0, 1, 0);
     for (int i = 0; i < m.count; ++i)
       add(true, map, static_cast<std::uint8_t>(i + 1), 4, m.entries[static_cast<std::size_t>(i)]);
     add(true, map, 0, 1, m.count);
     if (rpdo) add(true, comm, 5, 2, config_.rpdo_timeout_ms);
-    add(true, comm, 1, 4, static_cast<std::uint32_t>(f), 6);
+    add(true, comm, 1, 4, static_cast<std::uint32_t>(f), StepCheck::plus_node_id);
   };
   pdo(od::rpdo_communication, od::rpdo_mapping, Function::rpdo1, kRpdo1, true);
   pdo(od::tpdo_communication, od::tpdo_mapping, Function::tpdo1, tpdo1_, false);
@@ -157,7 +177,8 @@ void CanOpenMaster::build_steps() {
   // After NMT start and the drive's first SYNC cycle (a drive may switch
   // modes only there): the mode it runs, 0x6061, must be the one written.
   start_step_ = n;
-  add(false, od::modes_of_operation_display, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque), 7);
+  add(false, od::modes_of_operation_display, 0, 1, static_cast<std::uint8_t>(kModeCyclicSynchronousTorque),
+      StepCheck::mode_display);
   step_count_ = n;
 }
 
@@ -181,15 +202,23 @@ void CanOpenMaster::issue_sdo(int d, TimeNs now) {
   const auto i = static_cast<std::size_t>(d);
   const JointChannel& c = config_.channel[i];
   SdoStep s = steps_[static_cast<std::size_t>(step_[i])];
-  if (s.check == 5) s.value = c.max_torque_per_mille;
-  if (s.check == 6) s.value += c.node;
-  SdoMessage m;
-  m.kind = s.write ? SdoKind::download_request : SdoKind::upload_request;
-  m.index = s.index;
-  m.subindex = s.sub;
-  m.size = s.write ? s.size : 0;
-  m.value = s.value;
-  if (!send(c.bus, encode_sdo(m, c.node), now + config_.sdo_timeout)) {
+  if (s.check == StepCheck::joint_max_torque) s.value = c.max_torque_per_mille;
+  if (s.check == StepCheck::plus_node_id) s.value += c.node;
+  SdoClient& client = sdo_[i];
+  std::uint8_t* value = sdo_value_[i].data();
+  CanFrame f;
+  if (s.write) {
+    for (std::size_t k = 0; k < 4; ++k) value[k] = static_cast<std::uint8_t>(s.value >> (8 * k));
+    f = client.start_download(c.node, s.index, s.sub, value, s.size);
+  } else if (s.check == StepCheck::device_name) {
+    DriveView& v = views_[i];
+    for (char& ch : v.device_name) ch = '\0';
+    f = client.start_upload(c.node, s.index, s.sub, reinterpret_cast<std::uint8_t*>(v.device_name), kSdoMaxTransfer,
+                            /*truncate=*/true);
+  } else {
+    f = client.start_upload(c.node, s.index, s.sub, value, 4);
+  }
+  if (!send(c.bus, f, now + config_.sdo_timeout)) {
     fail(MasterError::send_failed, d, "SDO request not sent");
     return;
   }
@@ -237,6 +266,10 @@ BringUp CanOpenMaster::bring_up(TimeNs) {
       // Started: the checks after the drive's first TPDO (its first SYNC cycle in operational).
       if (starting && !sdo_pending_[i] && started_[i]) issue_sdo(d, t1);
       if (sdo_pending_[i] && t1 > sdo_deadline_[i]) {
+        // CiA 301: the client ends a transfer it gives up on with an abort
+        // (0x05040000 SDO protocol timed out), so the server closes it too.
+        const JointChannel& c = config_.channel[i];
+        send(c.bus, sdo_[i].abort(sdo_abort::timeout), t1 + config_.period);
         char what[64];
         std::snprintf(what, sizeof what, "no SDO answer for 0x%04X:%02X",
                       steps_[static_cast<std::size_t>(step_[i])].index, steps_[static_cast<std::size_t>(step_[i])].sub);
@@ -283,123 +316,253 @@ void CanOpenMaster::drain(TimeNs deadline, int bus, bool until_complete) {
 void CanOpenMaster::dispatch(const CanFrame& f, int bus) {
   std::uint8_t node = 0;
   if ((node = node_of(Function::tpdo1, f.id)) != 0 || (node = node_of(Function::tpdo2, f.id)) != 0) {
-    const int d = drive_of(bus, node);
-    if (d < 0) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const auto i = static_cast<std::size_t>(d);
-    DriveView& v = views_[i];
-    std::uint32_t values[8] = {};
-    const bool first_pdo = f.id == cob_id(Function::tpdo1, node);
-    if (!unpack_pdo(first_pdo ? tpdo1_ : kTpdo2, f, values)) {
-      ++stats_.malformed_frames;
-      return;
-    }
-    if (phase_ == Phase::starting && first_pdo) started_[i] = true;
-    if (first_pdo) {
-      v.statusword = static_cast<std::uint16_t>(values[0]);
-      v.state = cia402::decode_statusword(v.statusword);
-      v.position = as_signed(values[1], 32);
-      if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
-      fresh_[i] |= 1;
-      stamp_[i] = f.stamp ? f.stamp : now();
-    } else {
-      v.velocity = as_signed(values[0], 32);
-      fresh_[i] |= 2;
-    }
+    on_tpdo(f, bus, node);
     return;
   }
   Heartbeat hb;
   if (decode_heartbeat(f, hb)) {
-    const int d = drive_of(bus, hb.node);
-    if (d < 0) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    DriveView& v = views_[static_cast<std::size_t>(d)];
-    v.nmt = hb.state;
-    v.last_heartbeat = now();
-    if (hb.state == NmtState::boot_up) {
-      // A drive that boots again once it was being configured has lost what
-      // it was told: during bring-up that fails it, after it the drive stays
-      // lost (its later heartbeats do not make it good again).
-      if (v.booted && (phase_ == Phase::configuring || phase_ == Phase::starting)) {
-        fail(MasterError::no_boot_up, d, "booted again during configuration (its settings are lost)");
-        return;
-      }
-      v.booted = true;
-      if (phase_ == Phase::done) v.rebooted = true;
-    }
-    v.heartbeat_lost = v.rebooted;
+    on_heartbeat(hb, bus);
     return;
   }
   Emergency e;
   if (decode_emcy(f, e)) {
-    const int d = drive_of(bus, e.node);
-    ++stats_.emergencies;
-    if (d >= 0) {
-      views_[static_cast<std::size_t>(d)].last_emcy = e.error_code;
-      ++views_[static_cast<std::size_t>(d)].emcy_count;
-    }
+    on_emcy(e, bus);
     return;
   }
   SdoMessage m;
-  if (decode_sdo(f, true, m, node)) {
-    const int d = drive_of(bus, node);
-    if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const auto i = static_cast<std::size_t>(d);
-    if (!sdo_pending_[i]) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
-    char what[96];
-    std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
-    if (m.index != s.index || m.subindex != s.sub) {
-      ++stats_.unexpected_frames;
-      return;
-    }
-    if (m.kind == SdoKind::abort) {
-      fail(MasterError::sdo_abort, d, what, m.value);
-      return;
-    }
-    if (m.kind != (s.write ? SdoKind::download_response : SdoKind::upload_response)) {
-      ++stats_.malformed_frames;
-      return;
-    }
-    const JointChannel& c = config_.channel[i];
-    if (!s.write) {
-      bool ok = true;
-      std::uint32_t expected = s.value;
-      if (s.check == 1) ok = m.value == s.value;
-      if (s.check == 2) ok = (m.value & s.value) == s.value;
-      if (s.check == 3) ok = m.value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
-      if (s.check == 4) ok = m.value == (expected = c.counts_per_turn);
-      if (s.check == 7)  // INTEGER8: one byte, or no size indicated
-        ok = (m.size == 0 || m.size == 1) && as_signed(m.value, 8) == static_cast<std::int8_t>(s.value);
-      if (!ok && s.check == 7) {
-        std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
-                      s.index, s.sub, static_cast<int>(as_signed(m.value, 8)), static_cast<int>(s.value));
-        fail(MasterError::mismatch, d, what);
-        return;
-      }
-      if (!ok) {
-        std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
-                      static_cast<unsigned>(m.value), static_cast<unsigned>(expected));
-        fail(s.check == 1 || s.check == 2 ? MasterError::wrong_device : MasterError::mismatch, d, what);
-        return;
-      }
-    }
-    sdo_pending_[i] = false;
-    // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
-    ++step_[i];
-    if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
+  SdoSegmented g;
+  if (decode_sdo(f, true, m, node) || decode_sdo_segmented(f, true, g, node)) {
+    on_sdo_response(f, bus, node);
     return;
   }
+  count_undecoded(f);
+}
+
+// TPDO1 (statusword, position, torque actual) or TPDO2 (velocity) of this cycle.
+void CanOpenMaster::on_tpdo(const CanFrame& f, int bus, std::uint8_t node) {
+  const int d = drive_of(bus, node);
+  if (d < 0) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const auto i = static_cast<std::size_t>(d);
+  DriveView& v = views_[i];
+  std::uint32_t values[8] = {};
+  const bool first_pdo = f.id == cob_id(Function::tpdo1, node);
+  if (!unpack_pdo(first_pdo ? tpdo1_ : kTpdo2, f, values)) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (phase_ == Phase::starting && first_pdo) started_[i] = true;
+  if (first_pdo) {
+    const bool was_fault = in_fault(v.state);
+    v.statusword = static_cast<std::uint16_t>(values[0]);
+    v.state = cia402::decode_statusword(v.statusword);
+    if (!was_fault && in_fault(v.state)) {
+      // Entering fault: its cause is the newest error EMCY no error reset followed, or the next one.
+      faulted_[i] = true;
+      cause_pending_[i] = !error_active_[i];
+      v.fault_cause = error_active_[i] ? last_error_[i] : EmcyRecord{};
+    } else if (was_fault && !in_fault(v.state)) {
+      cause_pending_[i] = false;  // the fault is over; fault_cause keeps what caused it
+    }
+    v.position = as_signed(values[1], 32);
+    if (tpdo1_.count > 2) v.torque_actual = static_cast<std::int16_t>(as_signed(values[2], 16));
+    fresh_[i] |= 1;
+    stamp_[i] = f.stamp ? f.stamp : now();
+  } else {
+    v.velocity = as_signed(values[0], 32);
+    fresh_[i] |= 2;
+  }
+}
+
+// NMT error control: a drive's heartbeat, or its boot-up message.
+void CanOpenMaster::on_heartbeat(const Heartbeat& hb, int bus) {
+  const int d = drive_of(bus, hb.node);
+  if (d < 0) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  DriveView& v = views_[static_cast<std::size_t>(d)];
+  v.nmt = hb.state;
+  v.last_heartbeat = now();
+  if (hb.state == NmtState::boot_up) {
+    // A drive that boots again once it was being configured has lost what
+    // it was told: during bring-up that fails it, after it the drive stays
+    // lost (its later heartbeats do not make it good again).
+    if (v.booted && (phase_ == Phase::configuring || phase_ == Phase::starting)) {
+      fail(MasterError::no_boot_up, d, "booted again during configuration (its settings are lost)");
+      return;
+    }
+    v.booted = true;
+    if (phase_ == Phase::done) v.rebooted = true;
+  }
+  v.heartbeat_lost = v.rebooted;
+}
+
+// EMCY: into the drive's history. An error reset (0x0000) is kept there but
+// does not overwrite last_emcy or a fault's cause.
+void CanOpenMaster::on_emcy(const Emergency& e, int bus) {
+  const int d = drive_of(bus, e.node);
+  ++stats_.emergencies;
+  if (d < 0) return;
+  const auto i = static_cast<std::size_t>(d);
+  DriveView& v = views_[i];
+  const EmcyRecord r{e.error_code, e.error_register, now()};
+  v.emcy_ring[v.emcy_count % kEmcyHistory] = r;
+  ++v.emcy_count;
+  if (e.error_code == emcy_code::no_error) {
+    error_active_[i] = false;
+    return;
+  }
+  v.last_emcy = e.error_code;
+  last_error_[i] = r;
+  error_active_[i] = true;
+  if (cause_pending_[i] && in_fault(v.state)) {
+    v.fault_cause = r;
+    cause_pending_[i] = false;
+  }
+}
+
+int CanOpenMaster::drive_report(int i, char* out, std::size_t size) const {
+  const DriveView& v = views_[static_cast<std::size_t>(i)];
+  const JointChannel& c = config_.channel[static_cast<std::size_t>(i)];
+  char cause[96] = "";
+  if (v.fault_cause.code != 0)
+    std::snprintf(cause, sizeof cause, ", fault caused by 0x%04X %s (error register 0x%02X)",
+                  static_cast<unsigned>(v.fault_cause.code), emcy_code_name(v.fault_cause.code),
+                  static_cast<unsigned>(v.fault_cause.error_register));
+  char history[32 + 16 * kEmcyHistory] = "";
+  std::size_t h = 0;
+  EmcyRecord r;
+  for (int k = 0; v.emcy(k, r) && h < sizeof history; ++k) {
+    const int w = std::snprintf(history + h, sizeof history - h, "%s0x%04X/0x%02X", k == 0 ? "; newest first: " : ", ",
+                                static_cast<unsigned>(r.code), static_cast<unsigned>(r.error_register));
+    if (w < 0) break;
+    h += static_cast<std::size_t>(w);
+  }
+  return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): NMT %s, CiA 402 %s, EMCY %u%s%s%s", i, c.bus,
+                       c.node, v.device_name, to_string(v.nmt), cia402::to_string(v.state),
+                       static_cast<unsigned>(v.emcy_count), cause, history, v.heartbeat_lost ? ", heartbeat lost" : "");
+}
+
+int CanOpenMaster::fault_report(int i, char* out, std::size_t size) const {
+  const auto d = static_cast<std::size_t>(i);
+  const DriveView& v = views_[d];
+  if (!faulted_[d] && !in_fault(v.state)) return 0;
+  const JointChannel& c = config_.channel[d];
+  if (v.fault_cause.code == 0)
+    return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): %s, cause not reported (no EMCY)", i, c.bus,
+                         c.node, v.device_name, cia402::to_string(v.state));
+  return std::snprintf(out, size, "drive %d (bus %d, node %d, \"%s\"): %s, caused by EMCY 0x%04X %s (error register 0x%02X)",
+                       i, c.bus, c.node, v.device_name, cia402::to_string(v.state),
+                       static_cast<unsigned>(v.fault_cause.code), emcy_code_name(v.fault_cause.code),
+                       static_cast<unsigned>(v.fault_cause.error_register));
+}
+
+// An answer on the drive's SDO channel, for its pending bring-up step: the
+// next request of the transfer, or its end (checked, then the next step).
+void CanOpenMaster::on_sdo_response(const CanFrame& f, int bus, std::uint8_t node) {
+  const int d = drive_of(bus, node);
+  if (d < 0 || (phase_ != Phase::configuring && phase_ != Phase::starting)) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const auto i = static_cast<std::size_t>(d);
+  if (!sdo_pending_[i]) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  const SdoStep& s = steps_[static_cast<std::size_t>(step_[i])];
+  const JointChannel& c = config_.channel[i];
+  SdoClient& client = sdo_[i];
+  CanFrame reply;
+  char what[96];
+  std::snprintf(what, sizeof what, "%s 0x%04X:%02X", s.write ? "write" : "read", s.index, s.sub);
+  switch (client.on_frame(f, reply)) {
+    case SdoClient::Event::ignored:  // another object's answer
+      ++stats_.unexpected_frames;
+      return;
+    case SdoClient::Event::malformed:
+      ++stats_.malformed_frames;
+      return;
+    case SdoClient::Event::send:  // the next segment (request): the timeout starts again
+      if (!send(c.bus, reply, now() + config_.sdo_timeout)) {
+        fail(MasterError::send_failed, d, "SDO request not sent");
+        return;
+      }
+      sdo_deadline_[i] = now() + config_.sdo_timeout;
+      return;
+    case SdoClient::Event::server_abort:
+      if (s.check == StepCheck::device_name) {  // no 0x1008: optional
+        views_[i].device_name[0] = '\0';
+        step_done(d);
+        return;
+      }
+      fail(MasterError::sdo_abort, d, what, client.abort_code());
+      return;
+    case SdoClient::Event::client_abort:  // the drive broke the protocol (toggle bit, size): the abort goes out
+      send(c.bus, reply, now() + config_.period);
+      std::snprintf(what, sizeof what, "%s 0x%04X:%02X, aborted by the master", s.write ? "write" : "read", s.index,
+                    s.sub);
+      fail(MasterError::sdo_abort, d, what, client.abort_code());
+      return;
+    case SdoClient::Event::done:
+      break;
+  }
+  if (s.check == StepCheck::device_name) {
+    views_[i].device_name[client.stored()] = '\0';  // a name longer than the buffer is cut
+  } else if (!s.write) {
+    if (!check_read(d, s, client.value(), client.segmented() ? client.received() : client.size_indicated())) return;
+  }
+  step_done(d);
+}
+
+void CanOpenMaster::step_done(int d) {
+  const auto i = static_cast<std::size_t>(d);
+  sdo_pending_[i] = false;
+  // The next step at once, up to NMT start; the later ones wait for the drive's first TPDO.
+  ++step_[i];
+  if (step_[i] < step_count_ && (step_[i] < start_step_ || started_[i])) issue_sdo(d, now());
+}
+
+bool CanOpenMaster::check_read(int d, const SdoStep& s, std::uint32_t value, std::size_t size) {
+  const JointChannel& c = config_.channel[static_cast<std::size_t>(d)];
+  bool ok = true;
+  std::uint32_t expected = s.value;
+  switch (s.check) {
+    case StepCheck::equal: ok = value == s.value; break;
+    case StepCheck::all_bits_set: ok = (value & s.value) == s.value; break;
+    case StepCheck::rated_torque:
+      ok = value == (expected = static_cast<std::uint32_t>(std::lround(c.rated_torque * 1000.0)));
+      break;
+    case StepCheck::encoder: ok = value == (expected = c.counts_per_turn); break;
+    case StepCheck::mode_display:  // INTEGER8: one byte, or no size indicated
+      ok = (size == 0 || size == 1) && as_signed(value, 8) == static_cast<std::int8_t>(s.value);
+      break;
+    case StepCheck::none:
+    case StepCheck::joint_max_torque:
+    case StepCheck::plus_node_id:
+    case StepCheck::device_name:
+      break;
+  }
+  if (ok) return true;
+  char what[96];
+  if (s.check == StepCheck::mode_display) {
+    std::snprintf(what, sizeof what, "0x%04X:%02X (mode display) is %d after NMT start, not %d (cyclic synchronous torque)",
+                  s.index, s.sub, static_cast<int>(as_signed(value, 8)), static_cast<int>(s.value));
+    fail(MasterError::mismatch, d, what);
+    return false;
+  }
+  std::snprintf(what, sizeof what, "0x%04X:%02X is 0x%08X, the joint map needs 0x%08X", s.index, s.sub,
+                static_cast<unsigned>(value), static_cast<unsigned>(expected));
+  const bool identity = s.check == StepCheck::equal || s.check == StepCheck::all_bits_set;
+  fail(identity ? MasterError::wrong_device : MasterError::mismatch, d, what);
+  return false;
+}
+
+// Not a frame the master decodes: on one of its COB-IDs it is malformed, else unexpected.
+void CanOpenMaster::count_undecoded(const CanFrame& f) {
   if (node_of(Function::tpdo1, f.id) || node_of(Function::heartbeat, f.id) || node_of(Function::emcy, f.id) ||
       node_of(Function::sdo_tx, f.id))
     ++stats_.malformed_frames;

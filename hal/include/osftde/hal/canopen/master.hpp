@@ -2,9 +2,11 @@
 // more CAN interfaces and runs the cyclic synchronous torque exchange.
 //
 // Bring-up (polled once per tick, each step bounded by a deadline): NMT reset
-// communication and the drives' boot-up messages; per drive, by expedited SDO,
-// the identity checks (0x1000 device type, 0x6502 supports cst, 0x6076 rated
-// torque and 0x608F encoder against the joint map), the torque limit 0x6072,
+// communication and the drives' boot-up messages; per drive, by SDO (its
+// SdoClient: expedited, or segmented where the drive answers so), the
+// identity checks (0x1000 device type, 0x6502 supports cst, 0x6076 rated
+// torque and 0x608F encoder against the joint map), the 0x1008 device name
+// (optional; for the diagnostics), the torque limit 0x6072,
 // mode 0x6060 = 10, the interpolation period 0x60C2, the reactions 0x6007 and
 // 0x605A, the heartbeats 0x1016/0x1017, the PDO mappings by the CiA 301
 // procedure (disable, sub0 = 0, entries, sub0 = n, enable) with transmission
@@ -27,6 +29,10 @@
 // already received: a heartbeat counts from when the master reads it) and
 // every bus's state.
 //
+// A step whose SDO timeout expires is aborted on the bus (0x05040000) before
+// bring-up fails. EMCYs are kept per drive (the newest kEmcyHistory, and the
+// one that caused a fault: an error reset does not overwrite it).
+//
 // Nothing allocates after construction; nothing throws; every failure is a
 // state with a message (error()).
 #pragma once
@@ -40,6 +46,7 @@
 #include "osftde/hal/canopen/joint_map.hpp"
 #include "osftde/hal/canopen/pdo.hpp"
 #include "osftde/hal/canopen/protocol.hpp"
+#include "osftde/hal/canopen/sdo_client.hpp"
 
 namespace osftde::hal::canopen {
 
@@ -71,6 +78,31 @@ enum class MasterError : std::uint8_t {
 };
 const char* to_string(MasterError e);
 
+// What a bring-up SDO step checks in the drive's answer (a read), or where the
+// value it writes comes from (a write). A failed equal / all_bits_set check is
+// a wrong device, a failed joint-map or mode check a mismatch.
+enum class StepCheck : std::uint8_t {
+  none = 0,              // read: any value is taken; write: the step's value as it is
+  equal = 1,             // read: exactly the step's value (0x1000 device type)
+  all_bits_set = 2,      // read: every bit of the step's value set (0x6502 supported drive modes)
+  rated_torque = 3,      // read: the joint map's rated torque in mN m (0x6076)
+  encoder = 4,           // read: the joint map's counts per turn (0x608F:1)
+  joint_max_torque = 5,  // write: the joint map's max torque in per mille (0x6072)
+  plus_node_id = 6,      // write: the step's value + the drive's node id (PDO COB-IDs)
+  mode_display = 7,      // read: INTEGER8 (one byte or no size indicated) equal to the step's value (0x6061)
+  device_name = 8,       // read: a VISIBLE_STRING into DriveView::device_name (0x1008); optional: a drive
+                         // that aborts it (has no such object) keeps an empty name, a longer one is cut
+};
+const char* to_string(StepCheck c);
+
+// One EMCY as the master received it (CiA 301 7.2.7).
+struct EmcyRecord {
+  std::uint16_t code = 0;           // 0x0000: error reset / no error
+  std::uint8_t error_register = 0;  // the drive's 0x1001, as the EMCY carried it
+  TimeNs stamp = 0;                 // when the master read it (its bus's clock)
+};
+constexpr int kEmcyHistory = 4;  // EMCYs kept per drive: the newest
+
 // The per-drive view, as diagnostics and tests read it.
 struct DriveView {
   NmtState nmt = NmtState::boot_up;
@@ -82,9 +114,26 @@ struct DriveView {
   TimeNs last_heartbeat = 0;
   bool heartbeat_lost = false;  // its heartbeat timed out, or it booted again after bring-up
   bool rebooted = false;        // booted again after bring-up: lost for good (its configuration is gone)
-  std::uint16_t last_emcy = 0;
-  std::uint32_t emcy_count = 0;
+  std::uint16_t last_emcy = 0;   // the newest error code other than 0x0000: an error reset does not overwrite it
+  std::uint32_t emcy_count = 0;  // every EMCY, error resets too
+  // The newest kEmcyHistory EMCYs, error resets too (a ring: read it with emcy()).
+  std::array<EmcyRecord, kEmcyHistory> emcy_ring{};
+  // The EMCY that caused the drive's present (or last) fault: the newest
+  // error EMCY that no error reset followed when the statusword first showed
+  // fault reaction active or fault, else the first error EMCY after that.
+  // code 0: none known (the drive sent none).
+  EmcyRecord fault_cause{};
   bool configured = false;
+  // 0x1008 manufacturer device name as read at bring-up (segmented or
+  // expedited upload), NUL-terminated; at most kSdoMaxTransfer characters.
+  char device_name[kSdoMaxTransfer + 1] = {};
+
+  // The k-th newest EMCY received (k = 0 the newest); false past the history.
+  bool emcy(int k, EmcyRecord& out) const {
+    if (k < 0 || k >= kEmcyHistory || static_cast<std::uint32_t>(k) >= emcy_count) return false;
+    out = emcy_ring[static_cast<std::size_t>((emcy_count - 1u - static_cast<std::uint32_t>(k)) % kEmcyHistory)];
+    return true;
+  }
 };
 
 class CanOpenMaster {
@@ -120,6 +169,14 @@ class CanOpenMaster {
   MasterError error() const { return error_; }
   // A one-line account of the error: which drive, which object, what the drive said.
   const char* error_text() const { return error_text_; }
+  // A one-line account of drive i for diagnostics: bus, node, device name,
+  // NMT and CiA 402 states, the EMCY that caused its fault (if one is known),
+  // its EMCY history newest first. Returns the length snprintf would write.
+  int drive_report(int i, char* out, std::size_t size) const;
+  // For a drive-fault stop: drive i's fault and what caused it ("cause not
+  // reported" without an EMCY); 0 (nothing written) if drive i is not in
+  // fault and never was since bring-up.
+  int fault_report(int i, char* out, std::size_t size) const;
   // Worst-case bus load of the configured exchange, per bus (bus_load.hpp).
   double bus_utilisation(int bus) const { return utilisation_[bus]; }
 
@@ -149,15 +206,26 @@ class CanOpenMaster {
     std::uint8_t sub;
     std::uint8_t size;
     std::uint32_t value;   // to write, or expected (read)
-    std::uint8_t check;    // read: 0 none, 1 equal, 2 all bits of value set, 3 rated torque, 4 encoder,
-                           // 7 mode display (signed) equal; write: 5 value from the joint map, 6 + node
+    StepCheck check;
   };
   static constexpr int kMaxSteps = 48;
 
   void build_steps();
   void fail(MasterError e, int drive, const char* what, std::uint32_t code = 0);
   void drain(TimeNs deadline, int bus, bool until_complete);
+  // Every received frame, by kind: a TPDO (sample), NMT error control (heartbeat),
+  // EMCY, an SDO response (bring-up); anything else is counted.
   void dispatch(const CanFrame& f, int bus);
+  void on_tpdo(const CanFrame& f, int bus, std::uint8_t node);
+  void on_heartbeat(const Heartbeat& hb, int bus);
+  void on_emcy(const Emergency& e, int bus);
+  void on_sdo_response(const CanFrame& f, int bus, std::uint8_t node);
+  // The drive's pending step is complete (its read checked): the next one.
+  void step_done(int d);
+  void count_undecoded(const CanFrame& f);
+  // The answer to a read step (value and size of the upload) against its
+  // check; false: the drive failed (fail() called).
+  bool check_read(int d, const SdoStep& s, std::uint32_t value, std::size_t size);
   bool send(int bus, const CanFrame& f, TimeNs deadline);
   int drive_of(int bus, std::uint8_t node) const;
   // Every drive of `bus` has sent this cycle's TPDOs (skip_lost: or lost its heartbeat).
@@ -177,6 +245,8 @@ class CanOpenMaster {
   int start_step_ = 0;                          // the first step after NMT start
   std::array<int, kMaxDrives> step_{};          // next bring-up step per drive
   std::array<bool, kMaxDrives> sdo_pending_{};
+  std::array<SdoClient, kMaxDrives> sdo_{};     // the SDO client of each drive's channel
+  std::array<std::array<std::uint8_t, 4>, kMaxDrives> sdo_value_{};  // the value a step writes or reads
   std::array<bool, kMaxDrives> started_{};      // a TPDO1 came after NMT start
   int start_syncs_ = 0;                         // SYNCs sent in the starting phase
   TimeNs last_start_sync_ = 0;
@@ -185,6 +255,12 @@ class CanOpenMaster {
   std::array<std::uint8_t, kMaxDrives> fresh_{};  // bit 0 TPDO1, bit 1 TPDO2 this cycle
   std::array<TimeNs, kMaxDrives> stamp_{};
   std::array<bool, kMaxDrives> fault_reset_edge_{};
+  // EMCY bookkeeping for fault_cause: the newest error EMCY, whether no
+  // error reset came after it, whether a fault still waits for its cause.
+  std::array<EmcyRecord, kMaxDrives> last_error_{};
+  std::array<bool, kMaxDrives> error_active_{};
+  std::array<bool, kMaxDrives> cause_pending_{};
+  std::array<bool, kMaxDrives> faulted_{};  // was in fault since bring-up
   std::array<double, kMaxBuses> utilisation_{};
   std::uint8_t need_ = 0x3;
   TimeNs last_master_heartbeat_ = 0;
