@@ -165,6 +165,13 @@ add_subdirectory(fuzz)
 # tests/target (the cross builds and their tests, label target) is added by the
 # top-level CMakeLists.txt, before this folder: see there why.
 
+# The docs' measured tables, results/report.md and the examples the Markdown
+# quotes, against the results files and sources behind them
+# (sim/scripts/report.py; standard library only).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME docs.tables_match_results COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/sim/scripts/report.py check)
+set_tests_properties(docs.tables_match_results PROPERTIES LABELS unit TIMEOUT 60)
+
 
 # The CANopen protocol (hal/): codecs, CiA 402, PDOs, joint map, bus load, the
 # master's configuration checks, and the SocketCAN driver's error-frame
