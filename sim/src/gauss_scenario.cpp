@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -18,6 +17,7 @@
 #include "osftde/sim/nominal_inertia_design.hpp"
 #include "osftde/sim/panda_model_error.hpp"
 #include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/printf_text.hpp"
 
 namespace osftde::sim {
 
@@ -383,26 +383,14 @@ void print_gauss_table1(std::FILE* f, const std::vector<GaussTableRow>& rows) {
   }
 }
 
-namespace {
-// A description with numbers in it (a string value of the JSON, as printf formats it).
-[[gnu::format(printf, 1, 2)]] std::string text(const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
-}  // namespace
-
 nlohmann::ordered_json gauss_table1_json(const std::vector<GaussTableRow>& rows, const GaussScenarioOptions& o,
                                          const std::vector<GaussNominalInertia>& nominal) {
   using Json = nlohmann::ordered_json;
   const Json scenario = {
       {"robot", "Franka Panda (Gaz et al. 2019 parameters)"},
       {"control_hz", 1.0 / o.period},
-      {"plant", text("RK4, %d sub-steps per period", o.substeps)},
-      {"figure_eight", text("y-z plane through the tool at the rest posture, z = z0 + %.3f sin(theta), "
+      {"plant", printf_text("RK4, %d sub-steps per period", o.substeps)},
+      {"figure_eight", printf_text("y-z plane through the tool at the rest posture, z = z0 + %.3f sin(theta), "
                             "y = y0 + %.3f sin(theta) cos(theta)",
                             o.height, o.width)},
       {"cycles_s", {8, 4}},
@@ -412,7 +400,7 @@ nlohmann::ordered_json gauss_table1_json(const std::vector<GaussTableRow>& rows,
       {"kd", o.kd},
       {"kp0", o.kp0},
       {"kd0", o.kd0},
-      {"model_error", text("alternating_10pct: controller's link masses and inertias x(1 +/- %.2f), "
+      {"model_error", printf_text("alternating_10pct: controller's link masses and inertias x(1 +/- %.2f), "
                            "alternating link by link",
                            o.relative_error)}};
   Json nominal_json = Json::array();

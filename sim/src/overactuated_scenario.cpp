@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +10,7 @@
 #include "osftde/planar_chain.hpp"
 #include "osftde/sim/csv.hpp"
 #include "osftde/sim/planar_plant.hpp"
+#include "osftde/sim/printf_text.hpp"
 
 namespace osftde::sim {
 
@@ -205,15 +205,6 @@ void print_overactuated_study(std::FILE* f, const std::vector<OveractuatedCaseRe
 }
 
 namespace {
-// A description with numbers in it (a string value of the JSON, as printf formats it).
-[[gnu::format(printf, 1, 2)]] std::string text(const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
 // The first n entries of a vector.
 nlohmann::ordered_json first(const ActuatorVec& v, int n) {
   nlohmann::ordered_json a = nlohmann::ordered_json::array();
@@ -226,10 +217,10 @@ nlohmann::ordered_json overactuated_json(const std::vector<OveractuatedCaseResul
   using Json = nlohmann::ordered_json;
   const Json scenario = {
       {"paper", "Peters et al. 2005, Sec. III-A2, eqs. 20-24"},
-      {"arm", text("2 uniform rods, %.3f m, %.3f kg, gravity %.2f m/s^2 along -y in the plane", o.link_length,
+      {"arm", printf_text("2 uniform rods, %.3f m, %.3f kg, gravity %.2f m/s^2 along -y in the plane", o.link_length,
                    o.link_mass, o.gravity)},
       {"control_hz", 1.0 / o.period},
-      {"plant", text("RK4, %d sub-steps per period, tau = D u", o.substeps)},
+      {"plant", printf_text("RK4, %d sub-steps per period, tau = D u", o.substeps)},
       {"duration_s", o.duration},
       {"trajectory", "q_d = q_start + a (1 - cos(2 pi t / T)) / 2"},
       {"q_start_rad", {o.q_start(0), o.q_start(1)}},
@@ -239,7 +230,7 @@ nlohmann::ordered_json overactuated_json(const std::vector<OveractuatedCaseResul
       {"kd", o.kd},
       {"moment_arm_m", o.moment_arm},
       {"biarticular_arm_m", {o.biarticular_arm(0), o.biarticular_arm(1)}},
-      {"pretension_rule", text("c = %.3g x (-min u of pairs_identity)", o.pretension_margin)},
+      {"pretension_rule", printf_text("c = %.3g x (-min u of pairs_identity)", o.pretension_margin)},
       {"biarticular_penalty", o.biarticular_penalty},
       {"mismatch_tolerance", o.mismatch_tolerance}};
   Json out_cases = Json::array();

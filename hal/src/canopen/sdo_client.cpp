@@ -72,17 +72,27 @@ SdoClient::Event SdoClient::on_frame(const CanFrame& f, CanFrame& reply) {
   return upload_ ? on_upload(f, reply) : on_download(f, reply);
 }
 
-SdoClient::Event SdoClient::on_upload(const CanFrame& f, CanFrame& reply) {
-  SdoMessage m;
-  SdoSegmented g;
+SdoClient::Reply SdoClient::read_reply(const CanFrame& f) {
+  Reply r;
   std::uint8_t node = 0;
-  const bool expedited = decode_sdo(f, true, m, node);
-  const bool segmented = !expedited && decode_sdo_segmented(f, true, g, node);
+  r.expedited = decode_sdo(f, true, r.expedited_message, node);
+  r.segmented = !r.expedited && decode_sdo_segmented(f, true, r.segmented_message, node);
+  return r;
+}
+
+bool SdoClient::about_another_object(const Reply& r) const {
+  if (r.expedited) return r.expedited_message.index != index_ || r.expedited_message.subindex != sub_;
+  return r.segmented && r.segmented_message.kind == SdoSegmentedKind::upload_initiate_response &&
+         (r.segmented_message.index != index_ || r.segmented_message.subindex != sub_);
+}
+
+SdoClient::Event SdoClient::on_upload(const CanFrame& f, CanFrame& reply) {
+  const Reply in = read_reply(f);
+  const SdoMessage& m = in.expedited_message;
+  const SdoSegmented& g = in.segmented_message;
+  const bool expedited = in.expedited, segmented = in.segmented;
   if (state_ == State::initiate) {
-    if (expedited && (m.index != index_ || m.subindex != sub_)) return Event::ignored;
-    if (segmented && g.kind == SdoSegmentedKind::upload_initiate_response &&
-        (g.index != index_ || g.subindex != sub_))
-      return Event::ignored;
+    if (about_another_object(in)) return Event::ignored;
     if (expedited && m.kind == SdoKind::upload_response) {
       size_ = m.size;
       received_ = m.size != 0 ? m.size : 4;
@@ -136,16 +146,12 @@ CanFrame SdoClient::next_download_segment() {
 }
 
 SdoClient::Event SdoClient::on_download(const CanFrame& f, CanFrame& reply) {
-  SdoMessage m;
-  SdoSegmented g;
-  std::uint8_t node = 0;
-  const bool expedited = decode_sdo(f, true, m, node);
-  const bool segmented = !expedited && decode_sdo_segmented(f, true, g, node);
+  const Reply in = read_reply(f);
+  const SdoMessage& m = in.expedited_message;
+  const SdoSegmented& g = in.segmented_message;
+  const bool expedited = in.expedited, segmented = in.segmented;
   if (state_ == State::initiate) {
-    if (expedited && (m.index != index_ || m.subindex != sub_)) return Event::ignored;
-    if (segmented && g.kind == SdoSegmentedKind::upload_initiate_response &&
-        (g.index != index_ || g.subindex != sub_))
-      return Event::ignored;
+    if (about_another_object(in)) return Event::ignored;
     if (!expedited || m.kind != SdoKind::download_response) return Event::malformed;
     if (!segmented_) {
       state_ = State::idle;

@@ -79,6 +79,16 @@ class SdoClient {
  private:
   enum class State : std::uint8_t { idle, initiate, segments };
   Event client_abort(std::uint32_t code, CanFrame& reply);
+  // A server's frame decoded as either kind of SDO response.
+  struct Reply {
+    SdoMessage expedited_message{};
+    SdoSegmented segmented_message{};
+    bool expedited = false;
+    bool segmented = false;
+  };
+  static Reply read_reply(const CanFrame& f);
+  // While the initiate is outstanding: a response about another object (not ours to take).
+  bool about_another_object(const Reply& r) const;
   Event on_upload(const CanFrame& f, CanFrame& reply);
   Event on_download(const CanFrame& f, CanFrame& reply);
   CanFrame next_download_segment();
