@@ -85,12 +85,14 @@ target_compile_options(urdf_tool PRIVATE ${OSFTDE_WARNINGS})
 
 # The drives of a robot on vcan (sim/drive_emulator): the other side of the HIL bus.
 add_executable(drive_emulator drive_emulator/main.cpp)
-target_link_libraries(drive_emulator PRIVATE osftde::drive_emulator osftde::sim osftde_target_common)
+# --bus FILE: the bus file reader (sim/bus_file.hpp, yaml-cpp; docs/bus-file.md), as the firmware's.
+target_link_libraries(drive_emulator PRIVATE osftde::drive_emulator osftde::sim osftde::bus_file osftde_target_common)
 target_compile_options(drive_emulator PRIVATE ${OSFTDE_WARNINGS})
 
 # The HIL firmware: the paper's scenario over SocketCAN to CiA 402 drives.
 add_executable(firmware firmware/main.cpp firmware/timing.cpp firmware/timing_step.cpp)
-target_link_libraries(firmware PRIVATE osftde::sim osftde::generated osftde::hal_linux osftde_target_common)
+target_link_libraries(firmware PRIVATE osftde::sim osftde::generated osftde::hal_linux osftde::bus_file
+                                       osftde_target_common)
 target_compile_options(firmware PRIVATE ${OSFTDE_WARNINGS})
 
 # OSFTDE under real sensing and friction: the trade-off tables of the README

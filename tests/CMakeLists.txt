@@ -158,6 +158,51 @@ set_tests_properties(urdf_tool.import_malformed_says_where PROPERTIES LABELS uni
   PASS_REGULAR_EXPRESSION "malformed.urdf: malformed XML at line 5, column 3")
 add_subdirectory(emulator)
 add_subdirectory(bus_file)
+
+# firmware / drive_emulator --bus FILE (docs/bus-file.md): the file is read and
+# checked while the command line is, before any interface is opened, so these
+# run on a machine without CAN. A bad file: the reader's lines as it words them
+# (file, line, column, key), exit 2; an option or a robot the file contradicts:
+# exit 2 naming both; a good file gets as far as opening the interfaces (named
+# here so that none exists: exit 1, the interface named, nothing sent).
+set(bus_data ${CMAKE_CURRENT_SOURCE_DIR}/bus_file/data)
+set(robots ${PROJECT_SOURCE_DIR}/targets/robots)
+function(osftde_expect_exit name rc command expect)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${command}" -DRC=${rc} "-DEXPECT=${expect}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/unit/expect_exit.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT 30)
+endfunction()
+osftde_expect_exit(firmware.bus_file_errors_exit_2 2
+  "$<TARGET_FILE:firmware>|--bus|${bus_data}/out_of_range.yml"
+  "out_of_range\\.yml:3:16: key 'master\\.sync_period': must be within 0\\.0001\\.\\.0\\.01 s|out_of_range\\.yml:14:49: key 'nodes\\.joint2\\.sign': must be 1 or -1")
+osftde_expect_exit(drive_emulator.bus_file_errors_exit_2 2
+  "$<TARGET_FILE:drive_emulator>|--bus|${bus_data}/unknown_keys.yml|--robot|paper_3dof"
+  "unknown_keys\\.yml:12:5: key 'nodes\\.joint1\\.gear': unknown key \\(did you mean 'gear_ratio'\\?\\)")
+osftde_expect_exit(firmware.bus_file_joint_count_mismatch 2
+  "$<TARGET_FILE:firmware>|--bus|${robots}/panda/bus.yml|--robot|paper_3dof"
+  "--robot: paper_3dof has 3 joints, but --bus [^ ]*targets/robots/panda/bus\\.yml has 7 nodes")
+osftde_expect_exit(drive_emulator.bus_file_joint_count_mismatch 2
+  "$<TARGET_FILE:drive_emulator>|--bus|${robots}/paper_3dof/bus.yml|--robot|panda"
+  "--robot: panda has 7 joints, but --bus [^ ]*targets/robots/paper_3dof/bus\\.yml has 3 nodes")
+osftde_expect_exit(firmware.bus_file_contradicting_period 2
+  "$<TARGET_FILE:firmware>|--bus|${robots}/paper_3dof/bus.yml|--period|0.002"
+  "--period: 0\\.002 s contradicts --bus [^ ]*paper_3dof/bus\\.yml: its master\\.sync_period is 0\\.001 s")
+osftde_expect_exit(firmware.bus_file_contradicting_split 2
+  "$<TARGET_FILE:firmware>|--bus|${robots}/panda/bus.yml|--robot|panda|--split|3"
+  "--split: contradicts --bus [^ ]*panda/bus\\.yml")
+osftde_expect_exit(drive_emulator.bus_file_contradicting_node_base 2
+  "$<TARGET_FILE:drive_emulator>|--bus|${robots}/panda/bus.yml|--robot|panda|--node-base|2"
+  "--node-base: contradicts --bus [^ ]*panda/bus\\.yml")
+osftde_expect_exit(firmware.bus_file_iface_count 2
+  "$<TARGET_FILE:firmware>|--bus|${robots}/panda/bus.yml|--robot|panda|--iface|vcan0"
+  "--iface: 1 name\\(s\\), but --bus [^ ]*panda/bus\\.yml has 2 bus\\(es\\)")
+osftde_expect_exit(firmware.bus_file_read_before_opening 1
+  "$<TARGET_FILE:firmware>|--bus|${robots}/panda/bus.yml|--robot|panda|--iface|osftde_nocan0,osftde_nocan1"
+  "bus file [^ ]*panda/bus\\.yml: 7 drives on osftde_nocan0,osftde_nocan1, period 2\\.000 ms|firmware: [A-Za-z_(), ]*osftde_nocan0")
+osftde_expect_exit(drive_emulator.bus_file_read_before_opening 1
+  "$<TARGET_FILE:drive_emulator>|--bus|${robots}/panda/bus.yml|--robot|panda|--iface|osftde_nocan0,osftde_nocan1"
+  "drive_emulator: [A-Za-z_(), ]*osftde_nocan0")
 if(OSFTDE_HIL_TESTS)
   add_subdirectory(hil)
 endif()
@@ -186,4 +231,4 @@ osftde_add_test_suite(canopen_system_tests LABEL sim
 # the firmware or the cross builds.
 add_custom_target(osftde_quick_tests)
 add_dependencies(osftde_quick_tests unit_tests sim_tests canopen_tests canopen_system_tests emulator_tests
-                 soak urdf_tool nominal_inertia_tool example_core_step example_control_loop)
+                 soak urdf_tool nominal_inertia_tool example_core_step example_control_loop firmware drive_emulator)

@@ -5,6 +5,13 @@
 //   drive_emulator --iface vcan0[,vcan1] --robot paper_3dof|panda|rotors [--drives N]
 //                  [--node-base 1] [--split N] [--period 0.001] [--initial q0,q1,...]
 //                  [--fault SPEC ...] [--seed N] [--max-syncs N] [--rpdo-delay 0|1] [--quiet]
+//   drive_emulator --bus FILE [--iface NAMES] --robot ... [the options above but --split, --node-base]
+//
+// --bus FILE (docs/bus-file.md): the joint map (buses, nodes, units), the
+// period and the interface names from a bus file, read and checked before any
+// interface is opened (an error: exit 2); --iface then renames the file's
+// buses (as many names), --split and --node-base are refused, --period must be
+// its sync_period, and --robot must have as many joints as it has nodes.
 //
 // --rpdo-delay 1: a target torque acts from the next SYNC on, one period later
 // than the in-process convention, as a real drive (DriveEmulatorOptions).
@@ -21,6 +28,7 @@
 // the counters go to stderr.
 //
 // Thin: parse, wire, loop.
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -32,6 +40,7 @@
 #include "osftde/hal/linux/socketcan.hpp"
 #include "osftde/models/panda.hpp"
 #include "osftde/planar_chain.hpp"
+#include "osftde/sim/bus_file.hpp"
 #include "osftde/sim/drive_emulator.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_scenario.hpp"
@@ -64,10 +73,18 @@ struct Options {
   std::uint32_t seed = 1;
   std::uint64_t max_syncs = 0;
   bool quiet = false;
+  std::string bus;                // --bus FILE
+  sim::RobotJointMap bus_map{};   // from it (check_options)
+  std::size_t bus_count = 0;      // its master.buses
 };
 
 void declare_options(CLI::App& app, Options& o) {
-  app.add_option("--iface", o.iface_list, "SocketCAN interface(s), comma-separated: one bus or two")->required();
+  app.add_option("--iface", o.iface_list,
+                 "SocketCAN interface(s), comma-separated: one bus or two (required without --bus; with it: the "
+                 "file's master.buses, renamed by as many names)");
+  app.add_option("--bus", o.bus,
+                 "bus file (docs/bus-file.md): joint map, period and interfaces from it, instead of --split, "
+                 "--node-base, --period");
   app.add_option("--robot", o.robot_name, "the drives' robot (rotors: --drives independent rotors)")
       ->required()
       ->check(CLI::IsMember({"paper_3dof", "panda", "rotors"}));
@@ -101,7 +118,42 @@ void declare_options(CLI::App& app, Options& o) {
              "--max-syncs end the run; the counters go to stderr.");
 }
 
-void check_options(Options& o) {
+// --bus: the file read and checked (its errors printed as the reader words
+// them, exit 2), its joint map, period and interface names taken, the options
+// it decides refused.
+void apply_bus_file(Options& o, const CLI::App& app) {
+  const sim::Expected<sim::BusFile> file = sim::read_bus_file(o.bus);
+  sim::Expected<sim::RobotJointMap> map;
+  if (file) map = sim::to_robot_joint_map(file.value);
+  std::string error = !file ? file.error : map.error;
+  if (!error.empty()) {
+    while (!error.empty() && error.back() == '\n') error.pop_back();
+    std::fprintf(stderr, "%s\n", error.c_str());
+    throw CLI::RuntimeError(cli::kUsageError);
+  }
+  const sim::BusFile& f = file.value;
+  const std::string from = "--bus " + o.bus;
+  for (const char* name : {"--split", "--node-base"})
+    if (app.count(name) > 0) cli::usage_error(name, "contradicts " + from + ": the file sets each node's bus and node id");
+  if (app.count("--period") > 0 && std::llround(o.period * 1e9) != std::llround(f.master.sync_period * 1e9)) {
+    char why[160];
+    std::snprintf(why, sizeof why, "%g s contradicts %s: its master.sync_period is %g s", o.period, from.c_str(),
+                  f.master.sync_period);
+    cli::usage_error("--period", why);
+  }
+  o.bus_map = map.value;
+  o.bus_count = f.master.buses.size();
+  o.period = f.master.sync_period;
+  if (o.robot_name == "rotors" && o.drives == 0) o.drives = map.value.joints;
+  if (app.count("--iface") == 0) {
+    o.iface_list.clear();
+    for (const std::string& b : f.master.buses) o.iface_list += (o.iface_list.empty() ? "" : ",") + b;
+  }
+}
+
+void check_options(Options& o, const CLI::App& app) {
+  if (!o.bus.empty()) apply_bus_file(o, app);  // first: the rules below follow the file
+  else if (o.iface_list.empty()) cli::usage_error("--iface", "required (or --bus FILE)");
   o.ifaces.clear();
   std::string rest = o.iface_list;
   for (std::size_t comma; ; rest.erase(0, comma + 1)) {
@@ -111,16 +163,26 @@ void check_options(Options& o) {
     o.ifaces.push_back(name);
     if (comma == std::string::npos) break;
   }
-  if (o.ifaces.size() > 2) cli::usage_error("--iface", "one interface or two");
   sim::parse_robot(o.robot_name.c_str(), o.robot);
   if ((o.robot == sim::Robot::rotors) != (o.drives != 0))
     cli::usage_error("--drives", "1.." + std::to_string(sim::kMaxRobotJoints) + " goes with --robot rotors (only)");
   const int dof = sim::robot_dof(o.robot, o.drives);
-  if (o.ifaces.size() == 1 && o.split >= 0) cli::usage_error("--split", "needs two interfaces");
-  const int split = o.split >= 0 ? o.split : (dof + 1) / 2;  // two interfaces
-  if (o.ifaces.size() == 2 && dof < 2) cli::usage_error("--iface", "two interfaces need two joints or more");
-  if (o.ifaces.size() == 2 && (split < 1 || split >= dof))
-    cli::usage_error("--split", "with two interfaces in 1.." + std::to_string(dof - 1));
+  if (!o.bus.empty()) {  // the file's buses and nodes: no split
+    if (o.ifaces.size() != o.bus_count)
+      cli::usage_error("--iface", std::to_string(o.ifaces.size()) + " name(s), but --bus " + o.bus + " has " +
+                                      std::to_string(o.bus_count) + " bus(es) in master.buses");
+    if (dof != o.bus_map.joints)
+      cli::usage_error(o.robot == sim::Robot::rotors ? "--drives" : "--robot",
+                       o.robot_name + " has " + std::to_string(dof) + " joints, but --bus " + o.bus + " has " +
+                           std::to_string(o.bus_map.joints) + " nodes");
+  } else {
+    if (o.ifaces.size() > 2) cli::usage_error("--iface", "one interface or two");
+    if (o.ifaces.size() == 1 && o.split >= 0) cli::usage_error("--split", "needs two interfaces");
+    const int split = o.split >= 0 ? o.split : (dof + 1) / 2;  // two interfaces
+    if (o.ifaces.size() == 2 && dof < 2) cli::usage_error("--iface", "two interfaces need two joints or more");
+    if (o.ifaces.size() == 2 && (split < 1 || split >= dof))
+      cli::usage_error("--split", "with two interfaces in 1.." + std::to_string(dof - 1));
+  }
   if (!o.initial_deg.empty() && static_cast<int>(o.initial_deg.size()) != dof)
     cli::usage_error("--initial", "needs " + std::to_string(dof) + " angles");
   if (o.fault_specs.size() > static_cast<std::size_t>(sim::DriveEmulator::kMaxScheduledFaults))
@@ -173,7 +235,7 @@ int run(sim::EmulatedPlant& adapter, const Options& o) {
   const int dof = adapter.dof();
   const int iface_count = static_cast<int>(o.ifaces.size());
   const int split = iface_count == 2 ? (o.split >= 0 ? o.split : (dof + 1) / 2) : -1;  // check_options
-  const sim::RobotJointMap map = sim::robot_joint_map(o.robot, o.node_base, split, o.drives);
+  const sim::RobotJointMap map = o.bus.empty() ? sim::robot_joint_map(o.robot, o.node_base, split, o.drives) : o.bus_map;
 
   static hal::SocketCanIface sockets[sim::DriveEmulator::kMaxBuses];
   hal::CanIface* buses[sim::DriveEmulator::kMaxBuses] = {};
@@ -234,7 +296,7 @@ int main(int argc, char** argv) {
                "drive_emulator"};
   cli::conventions(app);
   declare_options(app, o);
-  if (const int rc = cli::parse(app, argc, argv, [&] { check_options(o); }); rc >= 0) return rc;
+  if (const int rc = cli::parse(app, argc, argv, [&] { check_options(o, app); }); rc >= 0) return rc;
   const int dof = sim::robot_dof(o.robot, o.drives);
   const int initial_count = static_cast<int>(o.initial_deg.size());
   if (o.robot == sim::Robot::paper_3dof) {

@@ -6,6 +6,7 @@
 // --iface names joints 1-4 on the first bus and 5-7 on the second).
 //
 //   firmware --iface vcan0[,vcan1] [--robot paper_3dof|panda] [--split K] [--node-base 1]
+//            | --bus FILE [--iface NAMES] [--robot paper_3dof|panda]
 //            [--scenario paper|figure_eight] [--controller osftde] [--model-error E]
 //            [--period S] [--duration S] [--settle S] [--cycle-time S] [--end-time S]
 //            [--out DIR] [--realtime] [--full-tpdo] [--collect-timeout-ms MS] [--stop-timeout-ms MS]
@@ -37,6 +38,13 @@
 // (drive_emulator --rpdo-delay 1, as real CiA 402 drives): the control task
 // then books each torque as acting one cycle later (the time-delay estimate's
 // timing contract), and the in-process run holds each torque back one cycle too.
+//
+// --bus FILE (docs/bus-file.md): the joint map, the period, the master's
+// timings and the interface names from a bus file (targets/robots/*/bus.yml),
+// read and checked before any interface is opened (an error: exit 2); --iface
+// then renames the file's buses (as many names), --split, --node-base and a
+// --period other than its sync_period are refused, and --robot must have as
+// many joints as it has nodes. Lock-step relaxes its timings as the defaults'.
 //
 // Writes DIR/hil_<controller>_<model error>.csv (the scenario's columns,
 // measured; figure_eight: hil_<robot>_figure_eight_<controller>_<error>.csv)
@@ -74,6 +82,7 @@
 #include "osftde/hal/linux/monitor_thread.hpp"
 #include "osftde/hal/linux/realtime.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
+#include "osftde/sim/bus_file.hpp"
 #include "osftde/sim/gauss_nominal_inertia.hpp"
 #include "osftde/sim/gauss_scenario.hpp"
 #include "osftde/sim/paper_report.hpp"
@@ -113,6 +122,9 @@ struct Options {
   double collect_timeout_ms = -1.0, stop_timeout_ms = 2000.0, tolerance = 0.0;  // collect: -1 = by pacing
   double watchdog_ms = -1.0;  // the monitor's timeout; -1: the default (see the header), 0: no monitor
   int stall_on_sigusr2 = 0;   // ms
+  std::string bus;            // --bus FILE; then check_options fills in the two below from it
+  sim::RobotJointMap bus_map{};
+  hal::canopen::MasterConfig bus_config{};  // without --bus: the defaults, completed by master_config
 };
 
 // The model errors of each scenario, by the names sim::to_string gives them.
@@ -131,7 +143,12 @@ void declare_options(CLI::App& app, Options& o) {
   using cli::NonNegative;
   using cli::Positive;
   const CLI::Range period_range(1e-4, 1e-2);  // 0.1..10 ms
-  app.add_option("--iface", o.ifaces, "SocketCAN interface(s), comma-separated: one bus per name, in order");
+  app.add_option("--iface", o.ifaces,
+                 "SocketCAN interface(s), comma-separated: one bus per name, in order (with --bus: the file's "
+                 "master.buses, renamed by as many names)");
+  app.add_option("--bus", o.bus,
+                 "bus file (docs/bus-file.md): joint map, period, timings and interfaces from it, instead of "
+                 "--split, --node-base, --period");
   app.add_option("--robot", o.robot, "the robot behind the drives")->check(CLI::IsMember({"paper_3dof", "panda"}));
   app.add_option("--split", o.split,
                  "first joint (0-based) on the second bus (auto: with two buses half the joints, rounded up, on the first)")
@@ -198,9 +215,48 @@ bool member(const std::vector<std::string>& set, const std::string& s) {
   return std::find(set.begin(), set.end(), s) != set.end();
 }
 
+// --bus: the file read and checked (its errors printed as the reader words
+// them, exit 2), its joint map, master configuration, period and interface
+// names taken, the options it decides refused.
+void apply_bus_file(Options& o, const CLI::App& app) {
+  const sim::Expected<sim::BusFile> file = sim::read_bus_file(o.bus);
+  sim::Expected<sim::RobotJointMap> map;
+  sim::Expected<hal::canopen::MasterConfig> mc;
+  if (file) map = sim::to_robot_joint_map(file.value);
+  if (file && map) mc = sim::to_master_config(file.value);
+  std::string error = !file ? file.error : !map ? map.error : mc.error;
+  if (!error.empty()) {
+    while (!error.empty() && error.back() == '\n') error.pop_back();
+    std::fprintf(stderr, "%s\n", error.c_str());
+    throw CLI::RuntimeError(cli::kUsageError);
+  }
+  const sim::BusFile& f = file.value;
+  const std::string from = "--bus " + o.bus;
+  for (const char* name : {"--split", "--node-base"})
+    if (app.count(name) > 0) cli::usage_error(name, "contradicts " + from + ": the file sets each node's bus and node id");
+  if (o.period >= 0 && std::llround(o.period * 1e9) != mc.value.period) {
+    char why[160];
+    std::snprintf(why, sizeof why, "%g s contradicts %s: its master.sync_period is %g s", o.period, from.c_str(),
+                  f.master.sync_period);
+    cli::usage_error("--period", why);
+  }
+  if (o.full_tpdo && f.lean_tpdo1)
+    cli::usage_error("--full-tpdo", "contradicts " + from + ": its TPDO1 maps no torque actual (0x6077)");
+  o.bus_map = map.value;
+  o.bus_config = mc.value;
+  o.period = f.master.sync_period;
+  o.full_tpdo = !f.lean_tpdo1;
+  if (o.timing && o.drives == 0) o.drives = map.value.joints;
+  if (app.count("--iface") == 0) {
+    o.ifaces.clear();
+    for (const std::string& b : f.master.buses) o.ifaces += (o.ifaces.empty() ? "" : ",") + b;
+  }
+}
+
 // The rules between options and the defaults that depend on them (as the
 // firmware's loop and the drive emulator split the joints).
-void check_options(Options& o) {
+void check_options(Options& o, const CLI::App& app) {
+  if (!o.bus.empty()) apply_bus_file(o, app);  // first: the defaults below follow the file
   o.iface_names.clear();
   std::string rest = o.ifaces;
   for (std::size_t comma;; rest.erase(0, comma + 1)) {
@@ -213,6 +269,9 @@ void check_options(Options& o) {
   if (o.iface_names.size() > static_cast<std::size_t>(hal::canopen::kMaxBuses))
     cli::usage_error("--iface", "at most " + std::to_string(hal::canopen::kMaxBuses) + " buses");
   const int buses = static_cast<int>(o.iface_names.size());
+  if (!o.bus.empty() && buses != o.bus_config.buses)
+    cli::usage_error("--iface", std::to_string(buses) + " name(s), but --bus " + o.bus + " has " +
+                                    std::to_string(o.bus_config.buses) + " bus(es) in master.buses");
   if (o.timing) {
     if (o.drives == 0) cli::usage_error("--drives", "--timing needs --drives 1.." + std::to_string(sim::kMaxRobotJoints));
     o.robot = "rotors";
@@ -230,6 +289,13 @@ void check_options(Options& o) {
   sim::Robot robot{};
   sim::parse_robot(o.robot.c_str(), robot);
   const int dof = sim::robot_dof(robot, o.drives);
+  if (!o.bus.empty()) {  // the file's buses and nodes: no split
+    if (dof != o.bus_map.joints)
+      cli::usage_error(o.timing ? "--drives" : "--robot",
+                       o.robot + " has " + std::to_string(dof) + " joints, but --bus " + o.bus + " has " +
+                           std::to_string(o.bus_map.joints) + " nodes");
+    return;
+  }
   if (o.split < 0 && buses > 1 && dof > 1) o.split = (dof + 1) / 2;
   if (sim::robot_bus_count(sim::robot_joint_map(robot, o.node_base, o.split, o.drives)) > buses)
     cli::usage_error("--split", "puts joints on a second bus: give two --iface names");
@@ -242,7 +308,7 @@ int parse_command_line(int argc, char** argv, Options& o) {
                "firmware"};
   cli::conventions(app);
   declare_options(app, o);
-  return cli::parse(app, argc, argv, [&] { check_options(o); });
+  return cli::parse(app, argc, argv, [&] { check_options(o, app); });
 }
 
 // ---- bring-up: the buses and the master -------------------------------------
@@ -267,28 +333,32 @@ bool open_buses(const Options& opt, Buses& b) {
 }
 
 sim::RobotJointMap joint_map(const Options& opt) {
+  if (!opt.bus.empty()) return opt.bus_map;
   sim::Robot robot{};
   sim::parse_robot(opt.robot.c_str(), robot);
   return sim::robot_joint_map(robot, opt.node_base, opt.split, opt.drives);
 }
 
 hal::canopen::MasterConfig master_config(const Options& opt, const sim::RobotJointMap& map, int buses) {
-  hal::canopen::MasterConfig mc;
-  mc.drives = map.joints;
-  for (int i = 0; i < map.joints; ++i) mc.channel[static_cast<std::size_t>(i)] = map.channel[static_cast<std::size_t>(i)];
-  mc.buses = buses;
-  mc.period = static_cast<hal::TimeNs>(std::llround(opt.period * 1e9));
-  mc.lean_tpdo1 = !opt.full_tpdo;
+  hal::canopen::MasterConfig mc = opt.bus_config;  // --bus: the file's, complete
+  if (opt.bus.empty()) {
+    mc.drives = map.joints;
+    for (int i = 0; i < map.joints; ++i) mc.channel[static_cast<std::size_t>(i)] = map.channel[static_cast<std::size_t>(i)];
+    mc.buses = buses;
+    mc.period = static_cast<hal::TimeNs>(std::llround(opt.period * 1e9));
+    mc.lean_tpdo1 = !opt.full_tpdo;
+  }
   if (!opt.realtime || opt.timing) {
     // Lock-step (and the timing mode, which also runs in the TCG guest): the drives' watchdogs on the firmware (RPDO deadline, heartbeat
     // consumer) and the firmware's on them run on wall time, but a cycle takes
     // as long as the slower side needs. In a TCG guest the first call of each
     // code path pages the binary in over 9p (measured: up to ~90 ms), so the
-    // timers get a second instead of the real-time 100-250 ms.
-    mc.rpdo_timeout_ms = 1000;
-    mc.drive_consumer_ms = 1500;
-    mc.heartbeat_timeout = 1500 * hal::kNsPerMs;
-    mc.sdo_timeout = 1000 * hal::kNsPerMs;
+    // timers get a second instead of the real-time 100-250 ms (at least: a
+    // bus file's longer times stay).
+    mc.rpdo_timeout_ms = std::max<std::uint16_t>(mc.rpdo_timeout_ms, 1000);
+    mc.drive_consumer_ms = std::max<std::uint16_t>(mc.drive_consumer_ms, 1500);
+    mc.heartbeat_timeout = std::max<hal::TimeNs>(mc.heartbeat_timeout, 1500 * hal::kNsPerMs);
+    mc.sdo_timeout = std::max<hal::TimeNs>(mc.sdo_timeout, 1000 * hal::kNsPerMs);
   }
   return mc;
 }
@@ -723,6 +793,9 @@ int main(int argc, char** argv) {
   if (opt.realtime) hal::setup_realtime({}).print(stdout);
 
   // Bring-up: the buses, the joint map, the master's configuration.
+  if (!opt.bus.empty())
+    std::printf("bus file %s: %d drives on %s, period %.3f ms\n", opt.bus.c_str(), opt.bus_map.joints,
+                opt.ifaces.c_str(), opt.period * 1e3);
   Buses buses;
   if (!open_buses(opt, buses)) return 1;
   const sim::RobotJointMap map = joint_map(opt);
