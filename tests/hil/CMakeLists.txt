@@ -96,10 +96,13 @@ osftde_add_hil_check(NAME socketcan_tx_overflow
                      IFACES vcan1 TIMEOUT 120)
 
 # The firmware against the drive emulator over vcan: the paper's 3-DOF OSFTDE
-# scenario, identical to the in-process run through the same joint map.
+# scenario, identical to the in-process run through the same joint map. Both
+# programs take the bus from the shipped bus file (docs/bus-file.md; --iface,
+# given by the script, renames its buses to the lane's).
 osftde_add_hil_check(NAME paper_over_can
                      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scenario_over_can.sh
                              $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                             --bus ${PROJECT_SOURCE_DIR}/targets/robots/paper_3dof/bus.yml
                      IFACES vcan0 TIMEOUT 300)
 # The Panda's figure eight (OSFTDE, 4 s per cycle) on seven drives over two
 # buses, joints 1-4 on vcan0 and 5-7 on vcan1, at 500 Hz (four drives do not
@@ -108,10 +111,13 @@ osftde_add_hil_check(NAME paper_over_can
 # the guest, where the two 7-DOF plants, emulator and in-process, dominate),
 # identical to the in-process run through the same joint map. A_bar from the
 # generated header (cmake/panda_nominal_inertia.cmake), as host_sim's.
+# The bus (joints, nodes, buses, 2 ms) from the shipped bus file, as above;
+# --period restates its sync_period (a different one is refused).
 # The whole path: README, "CAN and HIL".
 osftde_add_hil_check(NAME panda_over_two_buses
                      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scenario_over_can.sh
                              $<TARGET_FILE:drive_emulator> $<TARGET_FILE:firmware>
+                             --bus ${PROJECT_SOURCE_DIR}/targets/robots/panda/bus.yml
                              --robot panda --scenario figure_eight --period 0.002 --cycle-time 4 --end-time 1.2
                      IFACES vcan0,vcan1 TIMEOUT 300)
 

@@ -10,8 +10,9 @@
 # about a fifth of them).
 #   scenario_over_can.sh DRIVE_EMULATOR FIRMWARE [firmware options...]
 # Interfaces from OSFTDE_VCAN ("vcan0,vcan1": two buses, the joints split as
-# both programs split them by default, or by --split). The emulator gets the
-# firmware's --robot, --split and --period, and --drive-delay as --rpdo-delay.
+# both programs split them by default, or by --split; with --bus FILE the
+# file's buses, renamed to these). The emulator gets the firmware's --robot,
+# --bus, --split and --period, and --drive-delay as --rpdo-delay.
 set -uo pipefail
 emulator=$1 firmware=$2
 shift 2
@@ -41,7 +42,7 @@ args=("$@")
 for ((k = 0; k + 1 < ${#args[@]}; k++)); do
   case ${args[k]} in
     --robot) robot=${args[k + 1]} ;;
-    --split | --period) emu_args+=("${args[k]}" "${args[k + 1]}") ;;
+    --bus | --split | --period) emu_args+=("${args[k]}" "${args[k + 1]}") ;;
     --drive-delay) emu_args+=(--rpdo-delay "${args[k + 1]}") ;;
   esac
 done
