@@ -74,6 +74,12 @@ endif()
 
 include(cmake/host_isa.cmake)  # OSFTDE_HOST_ISA: baseline (SSE2) or x86-64-v3 (AVX2 + FMA)
 
+# Before the folders: examples/ registers its tests too (an add_test before
+# enable_testing is dropped without a word).
+if(OSFTDE_BUILD_TESTS)
+  enable_testing()
+endif()
+
 add_subdirectory(core)
 add_subdirectory(hal)
 add_subdirectory(sim)
@@ -81,7 +87,6 @@ add_subdirectory(targets)
 add_subdirectory(examples)
 
 if(OSFTDE_BUILD_TESTS)
-  enable_testing()
   # The cross builds (Cortex-M7 image, aarch64 unit tests; label target) before
   # the host's test suites: ninja 1.11 starts the ready edges in the order of
   # build.ninja, and these two long single-job edges, listed last, started

@@ -41,6 +41,9 @@ int main() {
   std::get<0>(refs).position = kin.tool_position + Vec<double, 3>(0, 0, 0.01);
   std::get<1>(refs).position = rotation_vector(kin.tool_rotation);
 
+  // The first step after construction (or reset()) has no history: the
+  // time-delay estimate of gravity and the other nonlinearities starts at
+  // the second step, one period later. In the loop, step once per period.
   const StepOutput<double, 7> out = controller.step(m, refs);
   std::printf("status %s, torque [N m]:", to_string(out.status));
   for (int j = 0; j < 7; ++j) std::printf(" %.3f", out.torque(j));
