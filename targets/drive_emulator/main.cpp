@@ -36,6 +36,7 @@
 #include <string>
 #include <vector>
 
+#include "bus_cli.hpp"
 #include "cli.hpp"
 #include "osftde/hal/linux/socketcan.hpp"
 #include "osftde/models/panda.hpp"
@@ -122,29 +123,12 @@ void declare_options(CLI::App& app, Options& o) {
 // them, exit 2), its joint map, period and interface names taken, the options
 // it decides refused.
 void apply_bus_file(Options& o, const CLI::App& app) {
-  const sim::Expected<sim::BusFile> file = sim::read_bus_file(o.bus);
-  sim::Expected<sim::RobotJointMap> map;
-  if (file) map = sim::to_robot_joint_map(file.value);
-  std::string error = !file ? file.error : map.error;
-  if (!error.empty()) {
-    while (!error.empty() && error.back() == '\n') error.pop_back();
-    std::fprintf(stderr, "%s\n", error.c_str());
-    throw CLI::RuntimeError(cli::kUsageError);
-  }
-  const sim::BusFile& f = file.value;
-  const std::string from = "--bus " + o.bus;
-  for (const char* name : {"--split", "--node-base"})
-    if (app.count(name) > 0) cli::usage_error(name, "contradicts " + from + ": the file sets each node's bus and node id");
-  if (app.count("--period") > 0 && std::llround(o.period * 1e9) != std::llround(f.master.sync_period * 1e9)) {
-    char why[160];
-    std::snprintf(why, sizeof why, "%g s contradicts %s: its master.sync_period is %g s", o.period, from.c_str(),
-                  f.master.sync_period);
-    cli::usage_error("--period", why);
-  }
-  o.bus_map = map.value;
+  const cli::LoadedBus bus = cli::load_bus_file(o.bus, app, app.count("--period") > 0 ? o.period : -1.0, false);
+  const sim::BusFile& f = bus.file;
+  o.bus_map = bus.map;
   o.bus_count = f.master.buses.size();
   o.period = f.master.sync_period;
-  if (o.robot_name == "rotors" && o.drives == 0) o.drives = map.value.joints;
+  if (o.robot_name == "rotors" && o.drives == 0) o.drives = bus.map.joints;
   if (app.count("--iface") == 0) {
     o.iface_list.clear();
     for (const std::string& b : f.master.buses) o.iface_list += (o.iface_list.empty() ? "" : ",") + b;

@@ -75,6 +75,7 @@
 #include <string>
 #include <vector>
 
+#include "bus_cli.hpp"
 #include "cli.hpp"
 #include "json_file.hpp"
 #include "osftde/hal/canopen/master.hpp"
@@ -219,34 +220,16 @@ bool member(const std::vector<std::string>& set, const std::string& s) {
 // them, exit 2), its joint map, master configuration, period and interface
 // names taken, the options it decides refused.
 void apply_bus_file(Options& o, const CLI::App& app) {
-  const sim::Expected<sim::BusFile> file = sim::read_bus_file(o.bus);
-  sim::Expected<sim::RobotJointMap> map;
-  sim::Expected<hal::canopen::MasterConfig> mc;
-  if (file) map = sim::to_robot_joint_map(file.value);
-  if (file && map) mc = sim::to_master_config(file.value);
-  std::string error = !file ? file.error : !map ? map.error : mc.error;
-  if (!error.empty()) {
-    while (!error.empty() && error.back() == '\n') error.pop_back();
-    std::fprintf(stderr, "%s\n", error.c_str());
-    throw CLI::RuntimeError(cli::kUsageError);
-  }
-  const sim::BusFile& f = file.value;
-  const std::string from = "--bus " + o.bus;
-  for (const char* name : {"--split", "--node-base"})
-    if (app.count(name) > 0) cli::usage_error(name, "contradicts " + from + ": the file sets each node's bus and node id");
-  if (o.period >= 0 && std::llround(o.period * 1e9) != mc.value.period) {
-    char why[160];
-    std::snprintf(why, sizeof why, "%g s contradicts %s: its master.sync_period is %g s", o.period, from.c_str(),
-                  f.master.sync_period);
-    cli::usage_error("--period", why);
-  }
+  const cli::LoadedBus bus = cli::load_bus_file(o.bus, app, o.period, true);
+  const sim::BusFile& f = bus.file;
+  const std::string& from = bus.from;
   if (o.full_tpdo && f.lean_tpdo1)
     cli::usage_error("--full-tpdo", "contradicts " + from + ": its TPDO1 maps no torque actual (0x6077)");
-  o.bus_map = map.value;
-  o.bus_config = mc.value;
+  o.bus_map = bus.map;
+  o.bus_config = bus.master;
   o.period = f.master.sync_period;
   o.full_tpdo = !f.lean_tpdo1;
-  if (o.timing && o.drives == 0) o.drives = map.value.joints;
+  if (o.timing && o.drives == 0) o.drives = bus.map.joints;
   if (app.count("--iface") == 0) {
     o.ifaces.clear();
     for (const std::string& b : f.master.buses) o.ifaces += (o.ifaces.empty() ? "" : ",") + b;
